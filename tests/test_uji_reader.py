@@ -100,6 +100,7 @@ def test_load_uji_without_path_reads_the_shared_subset(monkeypatch, tmp_path):
     monkeypatch.delenv("DMPPLUS_UJI", raising=False)
     assert uji.default_subset_path() == SUBSET.resolve()
     assert load_uji(cache_dir=tmp_path, download=False) == read_uji(SUBSET)
+    assert load_uji(SUBSET, drop_duplicates=False) == read_uji(SUBSET, drop_duplicates=False)
 
 
 @needs_subset
@@ -372,7 +373,12 @@ def test_no_cache_and_no_download_says_where_it_looked(monkeypatch, tmp_path):
 
 
 @pytest.mark.parametrize(
-    "failure", [urllib.error.URLError("Name or service not known"), TimeoutError("timed out")]
+    "failure",
+    [
+        urllib.error.URLError("Name or service not known"),
+        TimeoutError("timed out"),
+        urllib.error.HTTPError(uji.UJI_URL, 503, "Service Unavailable", {}, None),
+    ],
 )
 def test_offline_download_says_offline_the_url_and_how_to_pass_a_path(
     monkeypatch, tmp_path, failure

@@ -519,6 +519,12 @@ def _atomic_write_text(path: Path, text: str) -> None:
         raise
 
 
+def _reason(exc: BaseException) -> object:
+    if isinstance(exc, urllib.error.HTTPError):
+        return exc  # "HTTP Error 404: Not Found"
+    return getattr(exc, "reason", exc)
+
+
 def _offline_error(url: str, target: Path, reason: object) -> UJIDownloadError:
     return UJIDownloadError(
         f"cannot download the UJI Pen Characters v2 dataset: offline or the server is "
@@ -534,7 +540,7 @@ def _download(url: str, target: Path, *, progress: bool = True) -> Path:
     try:
         response = urllib.request.urlopen(url, timeout=_DOWNLOAD_TIMEOUT_S)
     except (urllib.error.URLError, TimeoutError, OSError) as exc:
-        raise _offline_error(url, target, getattr(exc, "reason", exc)) from exc
+        raise _offline_error(url, target, _reason(exc)) from exc
 
     from tqdm import tqdm  # only the download needs it
 
@@ -552,7 +558,7 @@ def _download(url: str, target: Path, *, progress: bool = True) -> Path:
                     try:
                         chunk = response.read(_CHUNK_BYTES)
                     except (urllib.error.URLError, TimeoutError, OSError) as exc:
-                        raise _offline_error(url, target, getattr(exc, "reason", exc)) from exc
+                        raise _offline_error(url, target, _reason(exc)) from exc
                     if not chunk:
                         break
                     out.write(chunk)
@@ -562,11 +568,12 @@ def _download(url: str, target: Path, *, progress: bool = True) -> Path:
             raise _offline_error(
                 url, target, f"connection closed after {tmp.stat().st_size} of {total} bytes"
             )
+        # Sidecar first: a crash between the two renames leaves no unverifiable file.
+        _atomic_write_text(_sidecar(target), f"{digest.hexdigest()}  {target.name}\n")
         os.replace(tmp, target)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    _atomic_write_text(_sidecar(target), f"{digest.hexdigest()}  {target.name}\n")
     return target
 
 
