@@ -1,0 +1,114 @@
+"""Input checks shared by the public entry points.
+
+Arrays of samples are ``(P, D)``: P samples, D dimensions; a 1-D ``(P,)`` array is one dimension.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+from .errors import DMPError
+
+#: Relative spread of time steps above which a grid counts as non-uniform.
+UNIFORM_RTOL = 1e-6
+
+
+def positive_float(value, name: str) -> float:
+    """Return ``value`` as a finite float > 0, or raise :class:`DMPError`."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise DMPError(f"{name} must be a positive number; got {value!r} of type {type(value).__name__}")
+    value = float(value)
+    if not np.isfinite(value) or value <= 0.0:
+        raise DMPError(f"{name} must be a finite number > 0; got {value!r}")
+    return value
+
+
+def nonnegative_float(value, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise DMPError(f"{name} must be a number >= 0; got {value!r} of type {type(value).__name__}")
+    value = float(value)
+    if not np.isfinite(value) or value < 0.0:
+        raise DMPError(f"{name} must be a finite number >= 0; got {value!r}")
+    return value
+
+
+def kernel_count(value, name: str = "n_kernels", minimum: int = 2) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise DMPError(f"{name} must be an integer >= {minimum}; got {value!r} of type {type(value).__name__}")
+    if int(value) < minimum:
+        raise DMPError(f"{name} must be an integer >= {minimum}; got {int(value)}")
+    return int(value)
+
+
+def finite_array(a, name: str) -> np.ndarray:
+    try:
+        arr = np.asarray(a, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise DMPError(f"{name} must be an array of numbers; could not convert: {exc}") from None
+    if arr.size and not np.all(np.isfinite(arr)):
+        bad = np.argwhere(~np.isfinite(arr))[0]
+        idx = ", ".join(str(int(i)) for i in bad)
+        raise DMPError(f"{name} must be finite; {name}[{idx}] = {arr[tuple(bad)]!r}")
+    return arr
+
+
+def time_vector(t, name: str = "t", min_samples: int = 3) -> np.ndarray:
+    """A 1-D, finite, strictly increasing time vector with at least ``min_samples`` entries."""
+    t = finite_array(t, name)
+    if t.ndim != 1:
+        raise DMPError(f"{name} must be a 1-D array of times in seconds, shape (P,); got shape {t.shape}")
+    if t.shape[0] < min_samples:
+        raise DMPError(f"{name} needs at least {min_samples} samples; got {t.shape[0]}")
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        k = int(np.argmax(dt <= 0)) + 1
+        raise DMPError(
+            f"{name} must be strictly increasing; {name}[{k}] = {t[k]!r} <= {name}[{k - 1}] = {t[k - 1]!r}"
+        )
+    return t
+
+
+def is_uniform(t: np.ndarray) -> bool:
+    dt = np.diff(t)
+    mean = (t[-1] - t[0]) / (t.shape[0] - 1)
+    return bool(np.max(np.abs(dt - mean)) <= UNIFORM_RTOL * mean)
+
+
+def require_uniform(t: np.ndarray, name: str = "t") -> float:
+    """Return the time step of a uniform grid, or raise :class:`DMPError`."""
+    if not is_uniform(t):
+        dt = np.diff(t)
+        raise DMPError(
+            f"{name} must be uniformly spaced (the targets of eq. (7) use finite differences); "
+            f"time steps range from {dt.min():.6g} s to {dt.max():.6g} s. "
+            "Resample first, e.g. t, y = dmpplus.resample_uniform(t, y)"
+        )
+    return (t[-1] - t[0]) / (t.shape[0] - 1)
+
+
+def samples(y, n_samples: int, name: str = "y") -> tuple[np.ndarray, bool]:
+    """Return ``y`` as ``(P, D)`` and whether it was given 1-D."""
+    y = finite_array(y, name)
+    if y.ndim == 1:
+        y2, was_1d = y[:, None], True
+    elif y.ndim == 2:
+        y2, was_1d = y, False
+    else:
+        raise DMPError(f"{name} must have shape (P,) or (P, D); got a {y.ndim}-D array of shape {y.shape}")
+    if y2.shape[0] != n_samples:
+        raise DMPError(f"{name} must have one sample per time: len(t) = {n_samples} but {name} has {y2.shape[0]}")
+    if y2.shape[1] < 1:
+        raise DMPError(f"{name} must have at least one dimension; got shape {y.shape}")
+    return y2, was_1d
+
+
+def point(value, n_dims: int, name: str) -> np.ndarray:
+    """A position of ``n_dims`` dimensions (a scalar is broadcast when ``n_dims == 1``)."""
+    arr = finite_array(value, name)
+    if arr.ndim == 0 and n_dims == 1:
+        return arr.reshape(1)
+    if arr.ndim != 1 or arr.shape[0] != n_dims:
+        raise DMPError(f"{name} must have {n_dims} dimension(s), like the demonstration; got shape {arr.shape}")
+    return arr.copy()

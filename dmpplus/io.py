@@ -1,0 +1,106 @@
+"""Saving and loading fitted models as versioned plain-data JSON.
+
+Floats are written with Python's shortest round-trip representation, so a save/load round trip
+is bit-identical. Writes go to a temporary file in the target directory and are renamed into
+place, so a failed write never leaves a half-written model behind.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import DMPError
+
+FORMAT = "dmpplus-model"
+VERSION = 1
+_ARRAYS = ("centers", "widths", "weights", "biases", "start", "goal", "z0")
+_SCALARS = {"t0": float, "dt": float, "duration": float, "n_samples": int, "one_dim": bool}
+
+
+def atomic_write_text(path, text: str) -> None:
+    """Write ``text`` to ``path`` via a temporary file and :func:`os.replace`."""
+    path = Path(path)
+    if path.is_dir():
+        raise DMPError(f"cannot write to {path}: it is a directory; expected a file path")
+    if not path.parent.exists():
+        raise DMPError(f"cannot write to {path}: directory {path.parent} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def model_to_dict(model) -> dict[str, Any]:
+    s = model._require_fitted("save")
+    state: dict[str, Any] = {}
+    for k in _ARRAYS:
+        state[k] = None if s.get(k) is None else s[k].tolist()
+    for k, typ in _SCALARS.items():
+        state[k] = typ(s[k])
+    for k, val in s.items():  # extras added by update(): arrays of indices etc.
+        if k not in state:
+            state[k] = val.tolist() if isinstance(val, np.ndarray) else val
+    return {"format": FORMAT, "version": VERSION, "kind": model.kind, "params": model._hyper(), "state": state}
+
+
+def save_model(model, path) -> None:
+    text = json.dumps(model_to_dict(model), allow_nan=False)
+    atomic_write_text(path, text)
+
+
+def model_from_dict(data: Any, source: str, expected=None):
+    from .model import DMP, DMPPlus
+
+    kinds = {"DMP": DMP, "DMPPlus": DMPPlus}
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise DMPError(f"{source} is not a dmpplus model file (expected a JSON object with format {FORMAT!r})")
+    if data.get("version") != VERSION:
+        raise DMPError(f"{source} has model format version {data.get('version')!r}; this dmpplus reads version {VERSION}")
+    kind = data.get("kind")
+    if kind not in kinds:
+        raise DMPError(f"{source} holds a model of unknown kind {kind!r}; expected one of {sorted(kinds)}")
+    cls = kinds[kind]
+    if expected is not None and cls is not expected:
+        raise DMPError(f"{source} holds a {kind} model; use {kind}.load() or dmpplus.load() instead of {expected.__name__}.load()")
+    try:
+        model = cls(**data["params"])
+        raw = data["state"]
+        state: dict[str, Any] = {}
+        for k in _ARRAYS:
+            state[k] = None if raw[k] is None else np.asarray(raw[k], dtype=float)
+        for k, typ in _SCALARS.items():
+            state[k] = typ(raw[k])
+        for k, val in raw.items():
+            if k not in state:
+                state[k] = np.asarray(val, dtype=np.int64) if isinstance(val, list) else val
+    except (KeyError, TypeError, ValueError) as exc:
+        raise DMPError(f"{source} is a corrupted {kind} model file: {type(exc).__name__}: {exc}") from None
+    n = state["centers"].shape
+    w = state["weights"]
+    if state["widths"].shape != n or w.ndim != 2 or w.shape[0] != n[0] or (cls is DMPPlus and state["biases"].shape != w.shape):
+        raise DMPError(f"{source} is a corrupted {kind} model file: parameter shapes disagree")
+    model._state = state
+    return model
+
+
+def load_model(path, expected=None):
+    """Read a model file; ``expected`` (a class) refuses files of another kind."""
+    path = Path(path)
+    if not path.is_file():
+        raise DMPError(f"no model file at {path}")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise DMPError(f"{path} is not a readable dmpplus model file (invalid JSON: {exc})") from None
+    return model_from_dict(data, str(path), expected)

@@ -1,0 +1,73 @@
+"""Kernel placement and evaluation: eqs. (4), (6), (11) and (12).
+
+Phase values ``x`` are 1-D ``(P,)``; kernel parameters are ``(N,)``; bases are ``(P, N)``.
+Kernels are ordered by decreasing centre: ``c_1 = 1`` is the start of the movement.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Rows of a ``(P, N)`` basis evaluated at once; bounds temporaries for long demonstrations.
+CHUNK_ROWS = 1 << 15
+
+
+def place_kernels(n_kernels: int, alpha_x: float, width: float) -> tuple[np.ndarray, np.ndarray]:
+    """Centres and widths of eq. (11): evenly spaced in time, ``h_i = S / (c_{i+1} - c_i)^2``.
+
+    Returns ``(centers, widths)``, both ``(N,)``; ``h_N = h_{N-1}``.
+    """
+    i = np.arange(n_kernels)
+    centers = np.exp(-alpha_x * i / (n_kernels - 1))
+    gaps = np.diff(centers)
+    widths = np.empty(n_kernels)
+    widths[:-1] = width / gaps**2
+    widths[-1] = widths[-2]
+    return centers, widths
+
+
+def truncation_radius(widths: np.ndarray, truncation: float) -> np.ndarray:
+    """Eq. (12): ``theta_i = K / sqrt(h_i)``, K standard deviations of the kernel of eq. (6)."""
+    return truncation / np.sqrt(widths)
+
+
+#: Exponents beyond this are returned as exactly 0 (exp would underflow, and slowly, through denormals).
+_MAX_EXPONENT = 700.0
+
+
+def truncated_basis(x: np.ndarray, centers: np.ndarray, widths: np.ndarray, truncation: float) -> np.ndarray:
+    """Eq. (6): ``exp(-(h/2)(x - c)^2)`` inside the two-sided window ``|x - c| <= theta``, else 0.
+
+    ``|x - c| <= theta = K / sqrt(h)`` (eq. (12)) is tested as ``h (x - c)^2 <= K^2``.
+    """
+    d = x[:, None] - centers
+    q = d * d
+    q *= widths
+    inside = q <= truncation * truncation
+    np.minimum(q, _MAX_EXPONENT, out=q)
+    q *= -0.5
+    np.exp(q, out=q)
+    q *= inside
+    return q
+
+
+def gaussian_basis(x: np.ndarray, centers: np.ndarray, widths: np.ndarray) -> np.ndarray:
+    """Eq. (4): the classic untruncated kernel ``exp(-h (x - c)^2)``."""
+    d = x[:, None] - centers
+    q = d * d
+    q *= widths
+    inside = q < _MAX_EXPONENT
+    np.minimum(q, _MAX_EXPONENT, out=q)
+    np.negative(q, out=q)
+    np.exp(q, out=q)
+    q *= inside
+    return q
+
+
+def window_index_range(x: np.ndarray, lo: float, hi: float) -> tuple[int, int]:
+    """Indices ``[i0, i1)`` of a *decreasing* phase vector with ``lo <= x <= hi``."""
+    # x decreases; search on -x, which increases.
+    neg = -x
+    i0 = int(np.searchsorted(neg, -hi, side="left"))
+    i1 = int(np.searchsorted(neg, -lo, side="right"))
+    return i0, i1

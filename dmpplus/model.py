@@ -1,0 +1,402 @@
+"""The classic DMP (eqs. (1)-(4)) and DMP+ (eqs. (5)-(6)) as fitted models.
+
+Arrays of samples are ``(P, D)``: P samples, D dimensions, one shared phase. A 1-D demonstration
+``(P,)`` gives 1-D reproductions.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any, ClassVar
+
+import numpy as np
+
+from . import _validation as v
+from .dynamics import euler_step, forcing_targets, integrate, phase
+from .errors import DMPError
+from .kernels import CHUNK_ROWS, gaussian_basis, place_kernels, truncated_basis, truncation_radius
+from .regression import global_least_squares, lwr_with_bias, lwr_without_bias
+
+FIT_MODES = ("lwr", "global")
+
+
+class _MovementPrimitive:
+    """Shared machinery: gains, phase, targets, Euler reproduction, validation, persistence."""
+
+    #: Name stored in saved files; also used to refuse loading a file of another kind.
+    kind: ClassVar[str] = ""
+    #: Default width constant S of eq. (11), chosen by measurement (see README, "Choice of S").
+    default_width: ClassVar[float] = 1.0
+    _has_bias: ClassVar[bool] = False
+
+    def __init__(
+        self,
+        n_kernels: int = 10,
+        *,
+        width: float | None = None,
+        fit: str = "lwr",
+        ridge: float = 0.0,
+        alpha_z: float = 25.0,
+        beta_z: float | None = None,
+        alpha_x: float | None = None,
+    ) -> None:
+        self._n_kernels_config = v.kernel_count(n_kernels)
+        self.width = v.positive_float(self.default_width if width is None else width, "width (S of eq. 11)")
+        if fit not in FIT_MODES:
+            raise DMPError(f"fit must be one of {FIT_MODES}; got {fit!r}")
+        self.fit_mode = fit
+        self.ridge = v.nonnegative_float(ridge, "ridge")
+        self.alpha_z = v.positive_float(alpha_z, "alpha_z")
+        self.beta_z = v.positive_float(self.alpha_z / 4.0 if beta_z is None else beta_z, "beta_z")
+        self.alpha_x = v.positive_float(self.alpha_z / 3.0 if alpha_x is None else alpha_x, "alpha_x")
+        self._state: dict[str, Any] | None = None
+
+    # ------------------------------------------------------------------ parameters
+    @property
+    def is_fitted(self) -> bool:
+        return self._state is not None
+
+    def _require_fitted(self, what: str) -> dict[str, Any]:
+        if self._state is None:
+            raise DMPError(f"{type(self).__name__}.{what}() needs a fitted model; call fit(t, y) first")
+        return self._state
+
+    @property
+    def n_kernels(self) -> int:
+        return self._n_kernels_config if self._state is None else int(self._state["centers"].shape[0])
+
+    @property
+    def n_dims(self) -> int:
+        return int(self._require_fitted("n_dims")["weights"].shape[1])
+
+    @property
+    def centers(self) -> np.ndarray:
+        """Kernel centres ``c_i`` in phase, ``(N,)``, decreasing."""
+        if self._state is None:
+            return place_kernels(self._n_kernels_config, self.alpha_x, self.width)[0]
+        return self._state["centers"].copy()
+
+    @property
+    def widths(self) -> np.ndarray:
+        """Kernel widths ``h_i`` of eq. (11) (inverse squared length), ``(N,)``."""
+        if self._state is None:
+            return place_kernels(self._n_kernels_config, self.alpha_x, self.width)[1]
+        return self._state["widths"].copy()
+
+    @property
+    def weights(self) -> np.ndarray:
+        """Learned weights ``w_i``, ``(N, D)``."""
+        return self._require_fitted("weights")["weights"].copy()
+
+    @property
+    def start(self) -> np.ndarray:
+        return self._require_fitted("start")["start"].copy()
+
+    @property
+    def goal(self) -> np.ndarray:
+        return self._require_fitted("goal")["goal"].copy()
+
+    @property
+    def duration(self) -> float:
+        """Duration of the demonstration in seconds; ``tau`` of eqs. (1)-(2)."""
+        return float(self._require_fitted("duration")["duration"])
+
+    @property
+    def training_times(self) -> np.ndarray:
+        s = self._require_fitted("training_times")
+        return s["t0"] + np.arange(s["n_samples"]) * s["dt"]
+
+    def _hyper(self) -> dict[str, Any]:
+        return {
+            "n_kernels": self._n_kernels_config,
+            "width": self.width,
+            "fit": self.fit_mode,
+            "ridge": self.ridge,
+            "alpha_z": self.alpha_z,
+            "beta_z": self.beta_z,
+            "alpha_x": self.alpha_x,
+        }
+
+    def get_params(self) -> dict[str, Any]:
+        """Meta-parameters (what you choose), as keyword arguments of the constructor."""
+        return self._hyper()
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={val!r}" for k, val in self._hyper().items())
+        return f"{type(self).__name__}({args})" + ("" if self.is_fitted else " [not fitted]")
+
+    def copy(self):
+        """A deep copy (learned parameters included)."""
+        return copy.deepcopy(self)
+
+    # ------------------------------------------------------------------ kernels (overridden)
+    def _basis(self, x: np.ndarray, centers: np.ndarray, widths: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def _forcing_chunk(self, x: np.ndarray, s: dict[str, Any]) -> np.ndarray:
+        raise NotImplementedError
+
+    def _design(self, centers: np.ndarray, widths: np.ndarray):
+        raise NotImplementedError
+
+    def _regress(self, x: np.ndarray, f: np.ndarray, centers: np.ndarray, widths: np.ndarray):
+        """Return ``(weights, biases or None)`` for the configured fit mode."""
+        raise NotImplementedError
+
+    # ------------------------------------------------------------------ learning
+    def fit(self, t, y):
+        """Learn from a demonstration: ``t`` ``(P,)`` seconds on a uniform grid, ``y`` ``(P,)`` or ``(P, D)``.
+
+        The start is ``y[0]``, the goal ``y[-1]``, ``tau`` the duration ``t[-1] - t[0]``. Returns ``self``.
+        """
+        t = v.time_vector(t)
+        y2, was_1d = v.samples(y, t.shape[0])
+        dt = v.require_uniform(t)
+        duration = float(t[-1] - t[0])
+        goal = y2[-1].copy()
+        f, z0 = forcing_targets(y2, dt, duration, goal, self.alpha_z, self.beta_z)
+        x = phase(np.arange(f.shape[0]) * dt, duration, self.alpha_x)
+        centers, widths = place_kernels(self._n_kernels_config, self.alpha_x, self.width)
+        weights, biases = self._regress(x, f, centers, widths)
+        self._state = {
+            "centers": centers,
+            "widths": widths,
+            "weights": weights,
+            "biases": biases,
+            "start": y2[0].copy(),
+            "goal": goal,
+            "z0": z0,
+            "t0": float(t[0]),
+            "dt": float(dt),
+            "duration": duration,
+            "n_samples": int(t.shape[0]),
+            "one_dim": bool(was_1d),
+        }
+        self._after_fit()
+        return self
+
+    def _after_fit(self) -> None:
+        """Hook for subclasses (e.g. to reset update bookkeeping)."""
+
+    # ------------------------------------------------------------------ evaluation
+    def phase(self, t) -> np.ndarray:
+        """Phase ``x`` of eq. (2) at times ``t`` (seconds since the start of the movement)."""
+        s = self._require_fitted("phase")
+        return phase(v.finite_array(t, "t"), s["duration"], self.alpha_x)
+
+    def forcing_term(self, x) -> np.ndarray:
+        """The learned forcing term at phase values ``x`` ``(P,)``: ``(P, D)`` (``(P,)`` if fitted 1-D)."""
+        s = self._require_fitted("forcing_term")
+        x = v.finite_array(x, "x")
+        if x.ndim != 1:
+            raise DMPError(f"x must be a 1-D array of phase values; got shape {x.shape}")
+        out = self._forcing(x, s)
+        return out[:, 0] if s["one_dim"] else out
+
+    def _forcing(self, x: np.ndarray, s: dict[str, Any]) -> np.ndarray:
+        out = np.empty((x.shape[0], s["weights"].shape[1]))
+        for a in range(0, x.shape[0], CHUNK_ROWS):
+            b = min(x.shape[0], a + CHUNK_ROWS)
+            out[a:b] = self._forcing_chunk(x[a:b], s)
+        return out
+
+    def forcing_targets(self, t, y) -> tuple[np.ndarray, np.ndarray]:
+        """Phase and targets of eq. (7) for a demonstration, as learned by :meth:`fit`.
+
+        Returns ``(x, f_target)`` with ``x`` ``(P-2,)`` and ``f_target`` ``(P-2, D)`` (or ``(P-2,)``).
+        """
+        t = v.time_vector(t)
+        y2, was_1d = v.samples(y, t.shape[0])
+        dt = v.require_uniform(t)
+        duration = float(t[-1] - t[0])
+        f, _ = forcing_targets(y2, dt, duration, y2[-1], self.alpha_z, self.beta_z)
+        x = phase(np.arange(f.shape[0]) * dt, duration, self.alpha_x)
+        return x, (f[:, 0] if was_1d else f)
+
+    def _endpoints(self, s, start, goal, start_velocity):
+        d = s["weights"].shape[1]
+        y0 = s["start"] if start is None else v.point(start, d, "start")
+        g = s["goal"] if goal is None else v.point(goal, d, "goal")
+        z0 = s["z0"] if start_velocity is None else s["duration"] * v.point(start_velocity, d, "start_velocity")
+        return y0, g, z0
+
+    def rollout(self, t=None, *, start=None, goal=None, duration=None, start_velocity=None) -> np.ndarray:
+        """Reproduce the movement by explicit Euler integration of eq. (1).
+
+        ``t``: times ``(P,)`` in seconds (default: the training grid). The movement plays over
+        ``duration`` seconds (default: the span of ``t``), so a grid spanning another time plays it
+        faster or slower (temporal scaling, ``tau = duration``); samples beyond ``duration`` show the
+        convergence to the goal. ``start``/``goal`` replace the demonstration's endpoints;
+        ``start_velocity`` (units/s) replaces the demonstration's initial velocity, which is kept in
+        ``tau``-scaled form so it plays correctly at any duration. A uniform grid is reproduced
+        without a per-sample Python loop; a non-uniform one by Euler steps of its own sizes.
+        Returns ``(P, D)``, or ``(P,)`` if fitted on a 1-D demonstration.
+        """
+        s = self._require_fitted("rollout")
+        if t is None:
+            t = self.training_times
+            if duration is None:
+                duration = s["duration"]
+        t = v.time_vector(t, min_samples=2)
+        tau = float(t[-1] - t[0]) if duration is None else v.positive_float(duration, "duration")
+        y0, g, z0 = self._endpoints(s, start, goal, start_velocity)
+        x = phase(t - t[0], tau, self.alpha_x)
+        f = self._forcing(x, s)
+        if v.is_uniform(t):
+            step = (t[-1] - t[0]) / (t.shape[0] - 1) / tau
+            y = integrate(f, y0, z0, g, step, self.alpha_z, self.beta_z, t.shape[0])
+        else:
+            y = np.empty((t.shape[0], y0.shape[0]))
+            y[0], z = y0, z0
+            steps = np.diff(t) / tau
+            for k in range(t.shape[0] - 1):
+                y[k + 1], z = euler_step(y[k], z, f[k], g, steps[k], self.alpha_z, self.beta_z)
+        return y[:, 0] if s["one_dim"] else y
+
+    def stepper(self, *, start=None, goal=None, duration=None, start_velocity=None) -> "DMPStepper":
+        """A closed-loop integrator: advance one Euler step at a time, with a coupling term."""
+        s = self._require_fitted("stepper")
+        tau = s["duration"] if duration is None else v.positive_float(duration, "duration")
+        y0, g, z0 = self._endpoints(s, start, goal, start_velocity)
+        return DMPStepper(self, y0, z0, g, tau)
+
+    # ------------------------------------------------------------------ persistence
+    def save(self, path) -> None:
+        """Write the model to ``path`` as versioned JSON (atomic; a round trip is bit-identical)."""
+        from .io import save_model
+
+        save_model(self, path)
+
+    @classmethod
+    def load(cls, path):
+        """Read a model written by :meth:`save`; refuses files of another kind."""
+        from .io import load_model
+
+        return load_model(path, expected=cls)
+
+
+class DMPStepper:
+    """Per-step Euler integration of a fitted model, for closed-loop use.
+
+    ``step(dt, coupling)`` adds ``coupling`` ``(D,)`` to ``tau dz/dt`` of eq. (1) (an acceleration-level
+    coupling term, e.g. obstacle avoidance) and returns the new position. Without coupling, steps of
+    the training ``dt`` reproduce :meth:`rollout` to rounding.
+    """
+
+    def __init__(self, model: _MovementPrimitive, y0, z0, goal, duration: float) -> None:
+        self._model = model
+        self._s = model._state
+        self.y = np.array(y0, dtype=float)
+        self.z = np.array(z0, dtype=float)
+        self.goal = np.array(goal, dtype=float)
+        self.duration = float(duration)
+        self.t = 0.0
+
+    @property
+    def phase(self) -> float:
+        return float(phase(self.t, self.duration, self._model.alpha_x))
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """Current velocity ``dy/dt`` in units/s."""
+        return self.z / self.duration
+
+    def step(self, dt: float, coupling=None) -> np.ndarray:
+        dt = v.positive_float(dt, "dt")
+        c = 0.0 if coupling is None else v.point(coupling, self.y.shape[0], "coupling")
+        f = self._model._forcing(np.array([self.phase]), self._s)[0]
+        self.y, self.z = euler_step(
+            self.y, self.z, f, self.goal, dt / self.duration, self._model.alpha_z, self._model.beta_z, c
+        )
+        self.t += dt
+        return self.y.copy()
+
+
+class DMP(_MovementPrimitive):
+    """The classic DMP of eqs. (1)-(4): untruncated Gaussian kernels, LWR weights without bias.
+
+    ``f(x) = x * sum(psi_i w_i) / sum(psi_i)``, ``psi_i = exp(-h_i (x - c_i)^2)``, kernels placed by
+    eq. (11) with width constant ``width`` (S). ``fit="lwr"`` (default) learns each weight by
+    locally weighted regression; ``fit="global"`` solves all weights jointly (optional ``ridge``).
+    """
+
+    kind = "DMP"
+    default_width = 1.0
+    _has_bias = False
+    #: Guards the normalisation of eq. (3) where every kernel underflows (as in Schaal's dcp.m).
+    norm_eps: ClassVar[float] = 1e-10
+
+    def _basis(self, x, centers, widths):
+        return gaussian_basis(x, centers, widths)
+
+    def _forcing_chunk(self, x, s):
+        psi = self._basis(x, s["centers"], s["widths"])
+        return (psi @ s["weights"]) * (x / (psi.sum(axis=1) + self.norm_eps))[:, None]
+
+    def _regress(self, x, f, centers, widths):
+        basis = lambda xs: self._basis(xs, centers, widths)  # noqa: E731
+        if self.fit_mode == "lwr":
+            return lwr_without_bias(x, f, basis), None
+
+        def design(xs):
+            psi = basis(xs)
+            return psi * (xs / (psi.sum(axis=1) + self.norm_eps))[:, None]
+
+        return global_least_squares(x, f, design, self.ridge), None
+
+
+class DMPPlus(_MovementPrimitive):
+    """DMP+ of eqs. (5)-(6): truncated kernels with a local bias each.
+
+    ``f(x) = sum((w_i x + b_i) psi_i) / (sum(psi_i) + eps)`` with
+    ``psi_i = exp(-(h_i/2)(x - c_i)^2)`` for ``|x - c_i| <= theta_i = K / sqrt(h_i)`` (eq. (12),
+    ``K = truncation``) and 0 outside. ``fit="lwr"`` (default) learns each kernel's line by the
+    closed form of eq. (9); ``fit="global"`` solves all weights and biases jointly.
+    """
+
+    kind = "DMPPlus"
+    default_width = 4.0
+    _has_bias = True
+
+    def __init__(self, n_kernels: int = 10, *, truncation: float = 3.0, epsilon: float = 1e-8, **kwargs) -> None:
+        super().__init__(n_kernels, **kwargs)
+        self.truncation = v.positive_float(truncation, "truncation (K of eq. 12)")
+        self.epsilon = v.nonnegative_float(epsilon, "epsilon")
+
+    def _hyper(self) -> dict[str, Any]:
+        h = super()._hyper()
+        h.update(truncation=self.truncation, epsilon=self.epsilon)
+        return h
+
+    @property
+    def biases(self) -> np.ndarray:
+        """Learned local biases ``b_i``, ``(N, D)``."""
+        return self._require_fitted("biases")["biases"].copy()
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Truncation radii of eq. (12), ``(N,)``."""
+        return truncation_radius(self.widths, self.truncation)
+
+    def _basis(self, x, centers, widths):
+        return truncated_basis(x, centers, widths, self.truncation)
+
+    def _forcing_chunk(self, x, s):
+        psi = self._basis(x, s["centers"], s["widths"])
+        d = s["weights"].shape[1]
+        wb = psi @ np.hstack([s["weights"], s["biases"]])
+        return (wb[:, :d] * x[:, None] + wb[:, d:]) / (psi.sum(axis=1) + self.epsilon)[:, None]
+
+    def _regress(self, x, f, centers, widths):
+        basis = lambda xs: self._basis(xs, centers, widths)  # noqa: E731
+        if self.fit_mode == "lwr":
+            return lwr_with_bias(x, f, basis, centers)
+
+        def design(xs):
+            psi = basis(xs)
+            psi /= (psi.sum(axis=1) + self.epsilon)[:, None]
+            return np.hstack([psi * xs[:, None], psi])
+
+        theta = global_least_squares(x, f, design, self.ridge)
+        n = centers.shape[0]
+        return theta[:n], theta[n:]

@@ -1,0 +1,114 @@
+"""Learning the forcing term: per-kernel locally weighted regression (eqs. (8)-(9)) and a global fit.
+
+``x`` is the phase ``(P,)``, ``f`` the forcing-term targets ``(P, D)``; parameters are ``(N, D)``.
+Sums are accumulated over chunks of samples so no ``P x N x D`` temporary is ever formed.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Callable
+
+import numpy as np
+import scipy.linalg
+
+from .errors import DMPWarning
+from .kernels import CHUNK_ROWS
+
+Basis = Callable[[np.ndarray], np.ndarray]
+
+#: A kernel's 2x2 system of eq. (9) counts as singular below this relative determinant.
+SINGULAR_RTOL = 1e-12
+
+
+def _chunks(n: int, size: int = CHUNK_ROWS):
+    for s in range(0, n, size):
+        yield s, min(n, s + size)
+
+
+def _moments(x: np.ndarray, columns: np.ndarray, basis: Basis) -> np.ndarray:
+    """``sum_k psi_i(x_k) columns[k]`` for every kernel, ``(N, C)``, one matrix product per chunk."""
+    total = None
+    for s, e in _chunks(x.shape[0]):
+        m = basis(x[s:e]).T @ columns[s:e]
+        total = m if total is None else total + m
+    return total
+
+
+def lwr_with_bias(
+    x: np.ndarray, f: np.ndarray, basis: Basis, centers: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (9): per kernel, weighted least squares of ``f ~ w x + b`` with weights ``psi_i``.
+
+    The weighted moments are gathered for all kernels by one matrix product, then centred on each
+    kernel (``u = x - c_i``) before the 2x2 solve, for conditioning; the result is mapped back to
+    the paper's ``(w_i, b_i)``. Degenerate kernels fall back, with a :class:`DMPWarning`: a kernel
+    with no sample in its window gets ``w = b = 0`` (it contributes nothing); one whose 2x2 system
+    is singular (one sample, or all at one phase) gets ``w = 0`` and ``b`` the weighted mean.
+    """
+    d = f.shape[1]
+    cols = np.column_stack([np.ones_like(x), x, x * x, f, x[:, None] * f])
+    m = _moments(x, cols, basis)
+    s_w, s_x, s_xx = m[:, 0], m[:, 1], m[:, 2]
+    s_f, s_xf = m[:, 3 : 3 + d], m[:, 3 + d :]
+    c = centers
+    s_u = s_x - c * s_w
+    s_uu = s_xx - 2.0 * c * s_x + c * c * s_w
+    s_uf = s_xf - c[:, None] * s_f
+    det = s_uu * s_w - s_u * s_u
+    ok = det > SINGULAR_RTOL * np.abs(s_uu * s_w)
+    safe = np.where(ok, det, 1.0)[:, None]
+    w = np.where(ok[:, None], (s_w[:, None] * s_uf - s_u[:, None] * s_f) / safe, 0.0)
+    b_centred = np.where(ok[:, None], (s_uu[:, None] * s_f - s_u[:, None] * s_uf) / safe, 0.0)
+    if not np.all(ok):
+        empty = s_w <= 0.0
+        mean_only = ~ok & ~empty
+        b_centred[mean_only] = s_f[mean_only] / s_w[mean_only, None]
+        warnings.warn(
+            f"degenerate kernels {np.flatnonzero(~ok).tolist()}: "
+            f"{np.flatnonzero(empty).tolist()} have no sample in their window (w = b = 0), "
+            f"{np.flatnonzero(mean_only).tolist()} have a singular 2x2 system (w = 0, b = weighted mean)",
+            DMPWarning,
+            stacklevel=4,
+        )
+    return w, b_centred - w * c[:, None]
+
+
+def lwr_without_bias(x: np.ndarray, f: np.ndarray, basis: Basis) -> np.ndarray:
+    """The classic per-kernel LWR of eq. (3): ``w_i = sum psi x f / sum psi x^2`` (through the origin)."""
+    m = _moments(x, np.column_stack([x * x, x[:, None] * f]), basis)
+    s_xx, s_xf = m[:, 0], m[:, 1:]
+    ok = s_xx > 0
+    if not np.all(ok):
+        warnings.warn(
+            f"degenerate kernels {np.flatnonzero(~ok).tolist()}: no support in the data (w = 0)",
+            DMPWarning,
+            stacklevel=4,
+        )
+    return np.where(ok[:, None], s_xf / np.where(ok, s_xx, 1.0)[:, None], 0.0)
+
+
+def global_least_squares(
+    x: np.ndarray, f: np.ndarray, design: Callable[[np.ndarray], np.ndarray], ridge: float
+) -> np.ndarray:
+    """All parameters jointly: ``min ||Phi theta - f||^2 + ridge ||theta||^2``.
+
+    ``design(x)`` returns the ``(rows, M)`` design matrix of a chunk. The chunks are reduced by a
+    streaming QR (``R`` and ``Q^T f`` updated chunk by chunk), which keeps the conditioning of a
+    direct least-squares solve without storing ``Phi``. Rank deficiency is handled by a
+    minimum-norm solve of the final triangular system. Returns ``theta`` ``(M, D)``.
+    """
+    r = None
+    qtf = None
+    if ridge > 0:
+        m = design(x[:1]).shape[1]
+        r = np.sqrt(ridge) * np.eye(m)
+        qtf = np.zeros((m, f.shape[1]))
+    for s, e in _chunks(x.shape[0]):
+        phi = design(x[s:e])
+        a = phi if r is None else np.vstack([r, phi])
+        rhs = f[s:e] if qtf is None else np.vstack([qtf, f[s:e]])
+        q, r = np.linalg.qr(a, mode="reduced")
+        qtf = q.T @ rhs
+    theta, *_ = scipy.linalg.lstsq(r, qtf, cond=1e-13, lapack_driver="gelsd")
+    return theta
