@@ -321,7 +321,9 @@ class DMP(_MovementPrimitive):
     """
 
     kind = "DMP"
-    default_width = 1.0
+    #: Schaal's dcp.m kernel, ``exp(-0.5 D (x-c)^2)`` with ``D = 1/(0.55 dc)^2``, is eq. (4) with
+    #: ``h = S / dc^2`` and ``S = 1 / (2 * 0.55^2)``.
+    default_width = 1.0 / (2.0 * 0.55**2)
     _has_bias = False
     #: Guards the normalisation of eq. (3) where every kernel underflows (as in Schaal's dcp.m).
     norm_eps: ClassVar[float] = 1e-10
