@@ -354,6 +354,9 @@ class DMPPlus(_MovementPrimitive):
     ``psi_i = exp(-(h_i/2)(x - c_i)^2)`` for ``|x - c_i| <= theta_i = K / sqrt(h_i)`` (eq. (12),
     ``K = truncation``) and 0 outside. ``fit="lwr"`` (default) learns each kernel's line by the
     closed form of eq. (9); ``fit="global"`` solves all weights and biases jointly.
+
+    After the movement's duration (``x < exp(-alpha_x)``) the forcing term is 0, so the system
+    converges to the goal as the critically damped system of eq. (1) (see :attr:`phase_end`).
     """
 
     kind = "DMPPlus"
@@ -380,8 +383,18 @@ class DMPPlus(_MovementPrimitive):
         """Truncation radii of eq. (12), ``(N,)``."""
         return truncation_radius(self.widths, self.truncation)
 
+    @property
+    def phase_end(self) -> float:
+        """Phase at the end of the movement, ``exp(-alpha_x)``; the forcing term is 0 below it."""
+        return float(np.exp(-self.alpha_x))
+
     def _basis(self, x, centers, widths):
-        return truncated_basis(x, centers, widths, self.truncation)
+        psi = truncated_basis(x, centers, widths, self.truncation)
+        # With eq. (11) and few kernels the last window reaches x = 0, so its bias would act forever
+        # and the system would settle off the goal. No demonstration sample lies beyond the end of
+        # the movement, so switching the kernels off there changes no fit and restores f -> 0.
+        psi[x < self.phase_end * (1.0 - 1e-9)] = 0.0
+        return psi
 
     def _forcing_chunk(self, x, s):
         psi = self._basis(x, s["centers"], s["widths"])

@@ -1,0 +1,26 @@
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+SHARED = Path(__file__).resolve().parents[2] / "shared"
+
+
+@pytest.fixture
+def grid():
+    """The paper's minimum-jerk grid: 1000 samples over 1 s."""
+    return np.linspace(0.0, 1.0, 1000)
+
+
+@pytest.fixture(autouse=True)
+def _no_dmp_warnings_by_default():
+    # DMPWarning signals a numerical fallback; tests that expect one use pytest.warns.
+    from dmpplus import DMPWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DMPWarning)
+        yield
