@@ -13,8 +13,8 @@ in a child process of its own, so that its peak memory is its own):
   ``--repeats`` ``time.perf_counter`` measurements after one warm-up call,
   for D = 1 at every N and for D = 2 at N = 10; speed ratios
   movement_primitives time / our time (> 1: ours is faster);
-* scale: our fit + rollout with P = 1,000,000, D = 3, N = 50: wall time and
-  peak memory (``ru_maxrss`` of the child, and a second ``tracemalloc`` pass
+* scale: our fit + rollout with P = 1,000,000, D = 3, N = 50: wall time
+  (median of 3 runs in the child, the first one cold) and peak memory (``ru_maxrss`` of the child, and a second ``tracemalloc`` pass
   for the peak of traced allocations).
 
 Outputs: a printed table, ``DIR/bench.json`` (written atomically) and
@@ -44,10 +44,13 @@ from experiments.peers import PIP_HINT, Adapter, peer_adapters
 
 SCHEMA = "dmpplus-bench/1"
 MAX_SHIFT = 3
-# A non-zero best shift counts as a time shift only when it explains most of
-# the error (the MSE drops by at least this factor); otherwise a poor fit
-# whose error is merely asymmetric would be flagged.
-SHIFT_GAIN = 2.0
+# A non-zero best shift counts as a time shift only when it explains nearly
+# all of the error (the MSE drops by at least this factor). A mere fitting
+# error can also be lowered by shifting: the classic DMP's under-fit at small
+# N "prefers" shifts of -30, -10, -3, -1 samples for N = 10, 20, 40, 80, with
+# MSE gains of only 2-4x; a real misalignment (movement_primitives: -1 at
+# every N) gains 1e2-1e6x once the fit itself is good.
+SHIFT_GAIN = 10.0
 
 # Table I of the paper, read as MSE x 10^3 (see shared/notes/reading-the-paper.md).
 PAPER_TABLE1_X1E3 = {
@@ -62,14 +65,14 @@ FULL = {
     "duration_s": 1.0,
     "kernels": [5, 10, 20, 40],
     "d2_kernels": 10,
-    "scale": {"n_samples": 1_000_000, "n_dims": 3, "n_kernels": 50},
+    "scale": {"n_samples": 1_000_000, "n_dims": 3, "n_kernels": 50, "repeats": 3},
 }
 QUICK = {
     "n_samples": 1000,
     "duration_s": 1.0,
     "kernels": [5, 10],
     "d2_kernels": 10,
-    "scale": {"n_samples": 20_000, "n_dims": 3, "n_kernels": 10},
+    "scale": {"n_samples": 20_000, "n_dims": 3, "n_kernels": 10, "repeats": 1},
 }
 QUICK_REPEATS = 3
 SCALE_METHODS = ["dmpplus_lwr", "dmpplus_global"]
@@ -203,6 +206,32 @@ def alignment(y: np.ndarray, y_hat: np.ndarray, max_shift: int = MAX_SHIFT) -> d
     }
 
 
+def alignment_summary(results: list[dict]) -> dict:
+    """Per method: the N at which the output is flagged as shifted, and a verdict."""
+    out = {}
+    for r in results:
+        a = r.get("alignment")
+        if a is None or r["n_dims"] != 1:
+            continue
+        e = out.setdefault(r["method"], {"flagged_kernels": [], "shifts": [], "checked_kernels": []})
+        e["checked_kernels"].append(r["n_kernels"])
+        if a["shifted"]:
+            e["flagged_kernels"].append(r["n_kernels"])
+            e["shifts"].append(a["best_shift"])
+    for e in out.values():
+        shifts = sorted(set(e["shifts"]))
+        if not shifts:
+            e["verdict"] = "aligned"
+        elif len(shifts) == 1:
+            s = shifts[0]
+            word = "leads" if s < 0 else "lags"
+            e["verdict"] = f"output {word} the demonstration by {abs(s)} sample(s) (N = {e['flagged_kernels']})"
+        else:
+            e["verdict"] = f"inconsistent shifts {shifts} at N = {e['flagged_kernels']}"
+        e["shifted"] = bool(shifts)
+    return out
+
+
 def _timed(fn, repeats: int) -> tuple[list[float], Any]:
     out = None
     times = []
@@ -256,7 +285,7 @@ def measure(adapter: Adapter, t, y, n_kernels: int, repeats: int, accuracy: bool
 # ---------------------------------------------------------------- scale row (child process)
 
 
-def _scale_worker(method: str, n_samples: int, n_dims: int, n_kernels: int) -> dict:
+def _scale_worker(method: str, n_samples: int, n_dims: int, n_kernels: int, repeats: int = 1) -> dict:
     import resource
     import tracemalloc
 
@@ -264,15 +293,20 @@ def _scale_worker(method: str, n_samples: int, n_dims: int, n_kernels: int) -> d
     t, y = make_data(n_samples, 1.0, n_dims)
     gc.collect()
     base_rss_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    t0 = time.perf_counter()
-    model = ours.fit(t, y, n_kernels)
-    t1 = time.perf_counter()
-    y_hat = np.asarray(ours.rollout(model, t))
-    t2 = time.perf_counter()
-    peak_rss_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    err = _mse(y, y_hat)
-    del model, y_hat
-    gc.collect()
+    fit_times, roll_times = [], []
+    for _ in range(max(1, repeats)):  # the first run is cold: no warm-up at this size
+        t0 = time.perf_counter()
+        model = ours.fit(t, y, n_kernels)
+        t1 = time.perf_counter()
+        y_hat = np.asarray(ours.rollout(model, t))
+        t2 = time.perf_counter()
+        fit_times.append(t1 - t0)
+        roll_times.append(t2 - t1)
+        if len(fit_times) == 1:
+            peak_rss_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+            err = _mse(y, y_hat)
+        del model, y_hat
+        gc.collect()
     # second pass, traced: peak of allocations made by fit + rollout
     tracemalloc.start()
     tracemalloc.reset_peak()
@@ -286,9 +320,12 @@ def _scale_worker(method: str, n_samples: int, n_dims: int, n_kernels: int) -> d
         "n_samples": n_samples,
         "n_dims": n_dims,
         "n_kernels": n_kernels,
-        "fit_s": t1 - t0,
-        "rollout_s": t2 - t1,
-        "total_s": t2 - t0,
+        "repeats": len(fit_times),
+        "fit_s": statistics.median(fit_times),
+        "rollout_s": statistics.median(roll_times),
+        "total_s": statistics.median([a + b for a, b in zip(fit_times, roll_times)]),
+        "fit_times_s": fit_times,
+        "rollout_times_s": roll_times,
         "mse": err,
         "data_mb": (t.nbytes + y.nbytes) / 2**20,
         "baseline_rss_mb": base_rss_kb / 1024.0,
@@ -308,6 +345,7 @@ def run_scale(method: str, cfg: dict, timeout: float = SCALE_TIMEOUT_S) -> dict:
         str(cfg["n_samples"]),
         str(cfg["n_dims"]),
         str(cfg["n_kernels"]),
+        str(cfg.get("repeats", 1)),
     ]
     root = str(Path(__file__).resolve().parent.parent)
     env = dict(os.environ)
@@ -421,6 +459,11 @@ def render_markdown(report: dict) -> str:
                 f"| {n} | {m} | {_fmt_e(r['mse'])} | {a['best_shift']:+d} | "
                 f"{_fmt_e(a['mse_best_shift'])} | {flag} | {paper_s} |"
             )
+    summ = report.get("alignment_summary", {})
+    if summ:
+        lines += ["", "Time alignment per method:", ""]
+        for m, e in summ.items():
+            lines.append(f"- `{m}`: {e['verdict']}")
     lines += [
         "",
         "## Time (median, ms)",
@@ -505,6 +548,11 @@ def print_table(report: dict, file=sys.stdout) -> None:
                 f"{r['fit_median_s'] * 1e3:9.3f}  {r['rollout_median_s'] * 1e3:9.3f}{flag}",
                 file=file,
             )
+    summ = report.get("alignment_summary", {})
+    if summ:
+        print("\ntime alignment:", file=file)
+        for m, e in summ.items():
+            print(f"  {m:<{w}}  {e['verdict']}", file=file)
     if report["speed_ratios"]:
         print("\nspeed ratio movement_primitives/ours (>1: ours faster)", file=file)
         for s in report["speed_ratios"]:
@@ -653,6 +701,7 @@ def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = Fal
         "our_model_settings": our_model_settings(),
         "skipped": skipped,
         "results": results,
+        "alignment_summary": alignment_summary(results),
         "speed_ratios": speed_ratios(results, ours),
         "scale": scale_rows,
         "paper_table1_mse_x1e3": {str(k): v for k, v in PAPER_TABLE1_X1E3.items()},
@@ -667,8 +716,8 @@ def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = Fal
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["--_scale-worker"]:
-        method, p, d, n = argv[1], int(argv[2]), int(argv[3]), int(argv[4])
-        print(json.dumps(_sanitize(_scale_worker(method, p, d, n)), default=_json_default))
+        method, p, d, n, r = argv[1], int(argv[2]), int(argv[3]), int(argv[4]), int(argv[5])
+        print(json.dumps(_sanitize(_scale_worker(method, p, d, n, r)), default=_json_default))
         return 0
     ap = argparse.ArgumentParser(prog="python -m experiments.bench", description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", required=True, type=Path, help="output directory (must be empty or new)")

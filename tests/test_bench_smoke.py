@@ -22,7 +22,7 @@ def test_files_and_json_structure(quick_report):
     data = json.loads((out / "bench.json").read_text())
     assert data == report
     assert data["schema"] == bench.SCHEMA
-    for key in ("config", "environment", "methods", "skipped", "results", "speed_ratios", "scale"):
+    for key in ("config", "environment", "methods", "skipped", "results", "alignment_summary", "speed_ratios", "scale"):
         assert key in data
     assert data["config"]["quick"] is True
     assert data["config"]["repeats"] == 2
@@ -62,6 +62,7 @@ def test_our_rollouts_are_time_aligned(quick_report):
     for name in ("dmpplus_lwr", "dmpplus_global", "dmp"):
         for n in report["config"]["kernels"]:
             assert not bench._row(report["results"], name, n, 1)["alignment"]["shifted"], (name, n)
+        assert report["alignment_summary"][name]["verdict"] == "aligned"
 
 
 def test_movement_primitives_rows(quick_report):
@@ -72,6 +73,9 @@ def test_movement_primitives_rows(quick_report):
         row = bench._row(report["results"], "movement_primitives", n, 1)
         assert row is not None and "error" not in row, row
     assert any(r["peer"] == "movement_primitives" and r["n_dims"] == 2 for r in report["speed_ratios"])
+    # movement_primitives 0.9.1 leads the demonstration by one sample (visible once N >= 10)
+    summ = report["alignment_summary"]["movement_primitives"]
+    assert summ["shifts"] == [-1] * len(summ["flagged_kernels"]) and 10 in summ["flagged_kernels"]
 
 
 def test_pydmps_rows(quick_report):
