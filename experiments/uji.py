@@ -602,10 +602,11 @@ def plot_fig7(t: np.ndarray, y: np.ndarray, models: dict[str, Any], title: str, 
     ax.plot(y[:, 0], y[:, 1], "k.", ms=4, label="demonstration")
     for k, r in rolls.items():
         ax.plot(r[: t.shape[0], 0], r[: t.shape[0], 1], style[k][0], label=style[k][1])
+        ax.plot(r[t.shape[0] - 1 :, 0], r[t.shape[0] - 1 :, 1], style[k][0], lw=0.8, alpha=0.4)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    ax.set_title("a) path over the demonstration's duration", fontsize=9)
+    ax.set_title("a) path (faint: after the demonstration's duration)", fontsize=9)
     ax.legend(fontsize=8)
     for d, name in enumerate(("x", "y")):
         ax = fig.add_subplot(1, 3, 2 + d)
@@ -655,9 +656,9 @@ def run(
 
     out = Path(out)
     chars = list(dict.fromkeys(chars))
-    prepare_out_dir(out, overwrite)
     path, how = resolve_data(data)
     samples = select(read_uji(path, drop_duplicates=DROP_DUPLICATES), chars, writers)
+    prepare_out_dir(out, overwrite)  # after the data checks: a failed run leaves no empty directory
 
     rows: list[dict[str, Any]] = []
     for s in tqdm(samples, desc="UJI samples", unit="sample", disable=not progress):
