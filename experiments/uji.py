@@ -731,7 +731,7 @@ def run(
         "perturbation": pert,
         "sensitivity": sens,
     }
-    write_text_atomic(out / "table2.json", json.dumps(report, indent=2) + "\n")
+    write_text_atomic(out / "table2.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
     write_text_atomic(out / "table2.md", render_markdown(report))
     return report
 
