@@ -1,0 +1,293 @@
+"""Drawing: execute a pen path on the simulated iiwa and record the ink.
+
+The Cartesian plan (approach, pen down, draw, pen up, retreat) goes through IK
+to a joint path, which a cubic spline resamples to the simulation step. Each
+step records every contact between the pen-tip geom and the table top
+(position, normal force) -- the drawn path. Times are on the path's own clock:
+0 at the first commanded sample. Arrays of samples are ``(P, D)``.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+from scipy.interpolate import CubicSpline
+
+from ._io import write_json_atomic, write_npz_atomic
+from .errors import PathError, SimError, TorqueLimitError, UnstableSimulationError
+from .kinematics import N_JOINTS
+from .metrics import distance_to_polyline, rms
+from .trajectory import check_in_area, plan_pen_path, validate_path
+
+if TYPE_CHECKING:
+    from .robot import DrawingRobot
+
+__all__ = ["DrawingResult", "draw", "StepLog", "simulate_joint_trajectory"]
+
+#: a joint velocity above this multiple of the iiwa's speed limit means the simulation ran away
+RUNAWAY_SPEED_FACTOR = 5.0
+#: how often (steps) the state is checked for NaN and runaway velocities
+CHECK_EVERY = 25
+
+
+@dataclass
+class StepLog:
+    """Per-simulation-step logs (K steps) and contact samples (M contacts)."""
+
+    sim_t: np.ndarray  # (K,) s, path clock
+    sim_q: np.ndarray  # (K, 7) rad
+    sim_tau: np.ndarray  # (K, 7) N m, joint torques the controller asked for
+    sim_force_n: np.ndarray  # (K,) total normal force pen tip -> table
+    contact_t: np.ndarray  # (M,) s
+    contact_world: np.ndarray  # (M, 3) m
+    contact_force_n: np.ndarray  # (M,)
+    wall_s: float
+
+
+def _check_state(robot: "DrawingRobot", k: int, t: float) -> None:
+    d = robot.data
+    qv = d.qvel[:N_JOINTS]
+    bad_acc = d.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number
+    if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))) or bad_acc:
+        raise UnstableSimulationError(
+            f"simulation went unstable at step {k} (t = {t:.3f} s on the path clock): "
+            f"{'MuJoCo reported bad accelerations and reset the state' if bad_acc else 'NaN in the state'}; "
+            "expected finite joint angles and velocities"
+        )
+    lim = RUNAWAY_SPEED_FACTOR * robot.kin.velocity_limit
+    over = np.flatnonzero(np.abs(qv) > lim)
+    if over.size:
+        j = over[0]
+        raise UnstableSimulationError(
+            f"simulation ran away at step {k} (t = {t:.3f} s on the path clock): joint{j + 1} moves at "
+            f"{qv[j]:.2f} rad/s; expected |qdot| <= {lim[j]:.2f} rad/s ({RUNAWAY_SPEED_FACTOR:g}x its speed limit)"
+        )
+
+
+def simulate_joint_trajectory(
+    robot: "DrawingRobot", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray
+) -> StepLog:
+    """Track the joint trajectory (K, 7) sampled every ``robot.dt`` from ``t0``; record contacts.
+
+    Servo mode: ``ctrl = q_d + (kv / kp) qdot_d`` (velocity feed-forward), gravity
+    compensation by MuJoCo's gravcomp routed through the actuators. Computed-torque
+    mode: ``tau = RNEA(q, qdot, qddot_d + Kp (q_d - q) + Kd (qdot_d - qdot))``.
+    """
+    m, d = robot.model, robot.data
+    K = len(q_d)
+    sim_q = np.empty((K, N_JOINTS))
+    sim_tau = np.empty((K, N_JOINTS))
+    sim_force = np.zeros(K)
+    c_t: list[float] = []
+    c_pos: list[np.ndarray] = []
+    c_f: list[float] = []
+    f6 = np.zeros(6)
+    tip, top = robot.tip_geom, robot.table_geom
+    dt = robot.dt
+    ctrl = d.ctrl
+    servo = robot._mode == "servo"
+    if servo:
+        ctrl_path = q_d + (robot.kv / robot.kp) * qd_d
+    else:
+        kp, kd = robot.ct_omega**2, 2.0 * robot.ct_omega
+        model_p, data_p = robot.kin.model, robot.kin.data
+    qpos, qvel = d.qpos, d.qvel
+    act_force, gravcomp = d.actuator_force, d.qfrc_gravcomp
+    wall0 = time.perf_counter()
+    for k in range(K):
+        if servo:
+            ctrl[:N_JOINTS] = ctrl_path[k]
+        else:
+            q, v = qpos[:N_JOINTS], qvel[:N_JOINTS]
+            a_ref = qdd_d[k] + kp * (q_d[k] - q) + kd * (qd_d[k] - v)
+            ctrl[:N_JOINTS] = pin.rnea(model_p, data_p, q, v, a_ref)
+        mujoco.mj_step(m, d)
+        sim_q[k] = qpos[:N_JOINTS]
+        sim_tau[k] = act_force[:N_JOINTS] + gravcomp[:N_JOINTS] if servo else ctrl[:N_JOINTS]
+        if d.ncon:
+            con = d.contact
+            for i in range(d.ncon):
+                g1, g2 = con.geom1[i], con.geom2[i]
+                if (g1 == tip and g2 == top) or (g1 == top and g2 == tip):
+                    mujoco.mj_contactForce(m, d, i, f6)
+                    if f6[0] > 0.0:
+                        c_t.append(t0 + (k + 1) * dt)
+                        c_pos.append(con.pos[i].copy())
+                        c_f.append(f6[0])
+                        sim_force[k] += f6[0]
+        if k % CHECK_EVERY == 0 or k == K - 1:
+            _check_state(robot, k, t0 + (k + 1) * dt)
+    wall = time.perf_counter() - wall0
+    return StepLog(
+        sim_t=t0 + (np.arange(K) + 1) * dt,
+        sim_q=sim_q,
+        sim_tau=sim_tau,
+        sim_force_n=sim_force,
+        contact_t=np.asarray(c_t),
+        contact_world=np.asarray(c_pos).reshape(-1, 3),
+        contact_force_n=np.asarray(c_f),
+        wall_s=wall,
+    )
+
+
+@dataclass
+class DrawingResult:
+    """What a drawing produced: commanded and drawn paths on the path's clock, and how good the ink is.
+
+    ``drawn`` holds every pen-tip/table contact (x, y in the table frame), including
+    the touch-down dot just before t = 0 and the lift-off just after the end.
+    The metrics use the pen-down window [0, t_end] only.
+    """
+
+    commanded_t: np.ndarray  # (P,) s
+    commanded: np.ndarray  # (P, 2) m
+    drawn_t: np.ndarray  # (M,) s
+    drawn: np.ndarray  # (M, 2) m
+    force_n: np.ndarray  # (M,) N
+    q: np.ndarray  # (P, 7) rad, IK joint path at the commanded samples
+    sim_t: np.ndarray  # (K,) s
+    sim_q: np.ndarray  # (K, 7) rad
+    sim_force_n: np.ndarray  # (K,) N
+    sim_tau: np.ndarray  # (K, 7) N m
+    sim_q_cmd: np.ndarray  # (K, 7) rad, commanded joint angles
+    contact_fraction: float
+    drawn_rms_mm: float
+    shape_rms_mm: float
+    max_torque_ratio: float
+    realtime_factor: float
+    mean_force_n: float
+    wall_time_s: float
+    control: str
+    rate_hz: float
+    torque_limit_exceeded: bool = False
+    notes: list[str] = field(default_factory=list)
+
+    def metrics(self) -> dict[str, float | str | bool | list[str]]:
+        """The scalar summary written to ``drawing.json``."""
+        return {
+            "contact_fraction": self.contact_fraction,
+            "drawn_rms_mm": self.drawn_rms_mm,
+            "shape_rms_mm": self.shape_rms_mm,
+            "max_torque_ratio": self.max_torque_ratio,
+            "torque_limit_exceeded": self.torque_limit_exceeded,
+            "realtime_factor": self.realtime_factor,
+            "wall_time_s": self.wall_time_s,
+            "mean_force_n": self.mean_force_n,
+            "control": self.control,
+            "rate_hz": self.rate_hz,
+            "n_commanded": int(len(self.commanded)),
+            "n_drawn": int(len(self.drawn)),
+            "notes": list(self.notes),
+        }
+
+    def save(self, out_dir: str | os.PathLike[str]) -> tuple[Path, Path]:
+        """Write ``out_dir/drawing.npz`` and ``out_dir/drawing.json`` atomically; return both paths."""
+        out = Path(out_dir)
+        if out.exists() and not out.is_dir():
+            raise SimError(f"out_dir {out} exists and is not a directory")
+        npz = write_npz_atomic(
+            out / "drawing.npz",
+            commanded_t=self.commanded_t, commanded=self.commanded,
+            drawn_t=self.drawn_t, drawn=self.drawn, force_n=self.force_n, q=self.q,
+            sim_t=self.sim_t, sim_q=self.sim_q, sim_force_n=self.sim_force_n, sim_tau=self.sim_tau,
+        )
+        js = write_json_atomic(out / "drawing.json", self.metrics())
+        return npz, js
+
+
+def draw(robot: "DrawingRobot", path_xy: np.ndarray, rate_hz: float = 50.0) -> DrawingResult:
+    """Draw ``path_xy`` (P, 2) m in the table's drawing frame, sampled at ``rate_hz`` (t = arange(P) / rate_hz).
+
+    Raises ``PathError`` for a malformed path or one leaving the drawing area or
+    the joints' speed limits, ``IKError`` for an unreachable sample and
+    ``UnstableSimulationError`` if the physics blows up.
+    """
+    wall0 = time.perf_counter()
+    path = validate_path(path_xy, rate_hz)
+    check_in_area(path, robot.drawing_area_half_m)
+    rate_hz = float(rate_hz)
+    if robot._mode not in ("servo", "computed_torque"):
+        robot.set_control(robot.control)
+    plan = plan_pen_path(path, rate_hz, robot.pen_plan)
+    q_plan = robot.solve_ik(plan.xyz, label="pen-path sample")
+    # the joint path a spline of the IK samples gives, and its speed
+    spline = CubicSpline(plan.t, q_plan, axis=0, bc_type="clamped")
+    K = int(np.floor((plan.t[-1] - plan.t[0]) / robot.dt + 1e-9))
+    t_cmd = plan.t[0] + np.arange(K) * robot.dt  # command held over step k, [t_cmd[k], t_cmd[k] + dt)
+    q_d, qd_d, qdd_d = spline(t_cmd), spline(t_cmd, 1), spline(t_cmd, 2)
+    vmax = np.abs(qd_d).max(axis=0)
+    over = np.flatnonzero(vmax > robot.kin.velocity_limit)
+    if over.size:
+        j = over[0]
+        k = int(np.argmax(np.abs(qd_d[:, j])))
+        raise PathError(
+            f"path is too fast for the iiwa: joint{j + 1} would need {vmax[j]:.2f} rad/s at t = {t_cmd[k]:.2f} s; "
+            f"expected <= {robot.kin.velocity_limit[j]:.2f} rad/s. Slow the path down (lower speed or higher duration)."
+        )
+    robot.reset(q_plan[0])
+    log = simulate_joint_trajectory(robot, float(t_cmd[0]), q_d, qd_d, qdd_d)
+
+    # ink: contact points in the table frame
+    T = robot.table_T_world
+    drawn = (log.contact_world @ T[:3, :3].T + T[:3, 3])[:, :2]
+    commanded_t = np.arange(len(path)) / rate_hz
+    t_end = plan.t_end_s
+    down = (log.sim_t >= 0.0) & (log.sim_t <= t_end + 1e-12)
+    contact_fraction = float(np.mean(log.sim_force_n[down] > 0.0)) if down.any() else float("nan")
+    in_win = (log.contact_t >= 0.0) & (log.contact_t <= t_end + 1e-12)
+    drawn_win = drawn[in_win]
+    drawn_err = np.linalg.norm(drawn_win - plan.path_spline(log.contact_t[in_win]), axis=1)
+    n_dense = max(2000, int(np.ceil(t_end * rate_hz)) * 20)
+    dense = plan.path_spline(np.linspace(0.0, t_end, n_dense))
+    shape_err = distance_to_polyline(drawn_win, dense)
+    limits = robot.kin.effort_limit
+    ratio = float(np.max(np.abs(log.sim_tau) / limits))
+    notes = []
+    exceeded = ratio > 1.0
+    if exceeded:
+        j, k = np.unravel_index(np.argmax(np.abs(log.sim_tau) / limits), log.sim_tau.shape)[::-1]
+        msg = (
+            f"joint{j + 1} torque {log.sim_tau[k, j]:.1f} N m at t = {log.sim_t[k]:.3f} s exceeds the iiwa's "
+            f"limit {limits[j]:.0f} N m (ratio {ratio:.2f})"
+        )
+        if robot.strict_torque:
+            raise TorqueLimitError(msg)
+        warnings.warn(msg, RuntimeWarning, stacklevel=2)
+        notes.append(msg)
+    wall = time.perf_counter() - wall0
+    sim_duration = K * robot.dt
+    return DrawingResult(
+        commanded_t=commanded_t,
+        commanded=path.copy(),
+        drawn_t=log.contact_t,
+        drawn=drawn,
+        force_n=log.contact_force_n,
+        q=q_plan[plan.draw_index],
+        sim_t=log.sim_t,
+        sim_q=log.sim_q,
+        sim_force_n=log.sim_force_n,
+        sim_tau=log.sim_tau,
+        sim_q_cmd=q_d,
+        contact_fraction=contact_fraction,
+        drawn_rms_mm=rms(drawn_err) * 1e3,
+        shape_rms_mm=rms(shape_err) * 1e3,
+        max_torque_ratio=ratio,
+        realtime_factor=sim_duration / wall,
+        mean_force_n=float(np.mean(log.contact_force_n[in_win])) if in_win.any() else float("nan"),
+        wall_time_s=wall,
+        control=robot._mode,
+        rate_hz=rate_hz,
+        torque_limit_exceeded=exceeded,
+        notes=notes,
+    )

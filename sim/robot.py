@@ -1,0 +1,323 @@
+"""``DrawingRobot``: the composed MuJoCo scene and the Pinocchio model of the same iiwa, built once.
+
+Frames (4x4 transforms named ``a_T_b``: pose of b in a, read right to left):
+``world`` (floor, below the robot), ``base`` (robot base, Pinocchio's universe),
+``table`` (drawing frame: centre of the drawing area on the table surface, z up),
+``tip`` (pen's nominal tip, z along the pen out of the tip). Arrays of samples are ``(P, D)``.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+from dm_control import mjcf
+
+from .errors import SimError
+from .ik import IKOptions, solve_path, solve_pose
+from .kinematics import N_JOINTS, ArmKinematics
+from .scene import ROBOT_XML, Names, SceneLayout, build_scene
+from .trajectory import PenPlan
+
+__all__ = ["DrawingRobot", "CONTROL_MODES", "GeomShape"]
+
+CONTROL_MODES = ("servo", "computed_torque")
+
+#: rectangle of the drawing frame that the pen can reach comfortably (half extents, m)
+DRAWING_AREA_HALF_M = (0.14, 0.20)
+
+#: base_R_tip for "pen perpendicular to the table" is table_R_down: tip z = -table z, tip x = -table x
+TABLE_R_PEN_DOWN = np.diag([-1.0, 1.0, -1.0])
+
+_GEOM_TYPES = {
+    int(mujoco.mjtGeom.mjGEOM_PLANE): "plane",
+    int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
+    int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule",
+    int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): "ellipsoid",
+    int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
+    int(mujoco.mjtGeom.mjGEOM_BOX): "box",
+}
+
+
+@dataclass(frozen=True)
+class GeomShape:
+    """One primitive shape fixed to a body, for drawing the arm in a viewer.
+
+    ``size`` is MuJoCo's: sphere (r,), capsule/cylinder (r, half_length) centred
+    on the local z axis, box half extents (x, y, z). ``body_T_geom`` is the
+    shape's pose in its body frame.
+    """
+
+    name: str
+    type: str
+    size: tuple[float, ...]
+    body: str
+    body_T_geom: np.ndarray
+    rgba: tuple[float, float, float, float]
+
+
+def _T(pos: np.ndarray, mat: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = np.asarray(mat).reshape(3, 3)
+    T[:3, 3] = pos
+    return T
+
+
+def _T_quat(pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
+    R = np.empty(9)
+    mujoco.mju_quat2Mat(R, np.asarray(quat, dtype=float))
+    return _T(pos, R)
+
+
+class DrawingRobot:
+    """The simulated iiwa 14 with a compliant pen in front of a table; draws paths and simulates teaching.
+
+    Parameters
+    ----------
+    control:
+        ``"servo"`` (position servos kp 2000, kv 200 with gravity compensation and
+        velocity feed-forward) or ``"computed_torque"`` (torque control with
+        Pinocchio's RNEA).
+    layout, pen_plan, ik_options:
+        Scene placement, pen approach/retreat plan and IK meta-parameters.
+    seed:
+        Seed of the default random generator (used by ``teach`` when no seed is given).
+    strict_torque:
+        Raise ``TorqueLimitError`` when a torque exceeds the iiwa's limit, instead of
+        reporting it in the result.
+    """
+
+    def __init__(
+        self,
+        control: str = "servo",
+        *,
+        layout: SceneLayout | None = None,
+        pen_plan: PenPlan | None = None,
+        ik_options: IKOptions | None = None,
+        seed: int = 0,
+        strict_torque: bool = False,
+        ct_natural_freq_rad_s: float = 40.0,
+    ) -> None:
+        if control not in CONTROL_MODES:
+            raise SimError(f"control must be one of {CONTROL_MODES}; got {control!r}")
+        if not (np.isfinite(ct_natural_freq_rad_s) and 1.0 <= ct_natural_freq_rad_s <= 200.0):
+            raise SimError(f"ct_natural_freq_rad_s must be in [1, 200] rad/s; got {ct_natural_freq_rad_s}")
+        self.control = control
+        self.layout = layout or SceneLayout()
+        self.pen_plan = pen_plan or PenPlan()
+        self.ik_options = ik_options or IKOptions()
+        self.rng = np.random.default_rng(seed)
+        self.strict_torque = bool(strict_torque)
+        self.ct_omega = float(ct_natural_freq_rad_s)
+        self.names = Names()
+        self.drawing_area_half_m = DRAWING_AREA_HALF_M
+
+        self.mjcf_model = build_scene(self.layout)
+        self.physics = mjcf.Physics.from_mjcf_model(self.mjcf_model)
+        self.model: mujoco.MjModel = self.physics.model.ptr
+        self.data: mujoco.MjData = self.physics.data.ptr
+        m, n = self.model, self.names
+        self.dt = float(m.opt.timestep)
+
+        def _id(kind: mujoco.mjtObj, name: str) -> int:
+            i = mujoco.mj_name2id(m, kind, name)
+            if i < 0:
+                raise SimError(f"scene has no {kind.name} named {name!r}")
+            return i
+
+        self.joint_ids = np.array([_id(mujoco.mjtObj.mjOBJ_JOINT, j) for j in n.joints])
+        self.qpos_adr = m.jnt_qposadr[self.joint_ids]
+        self.dof_adr = m.jnt_dofadr[self.joint_ids]
+        if not (np.array_equal(self.qpos_adr, np.arange(7)) and np.array_equal(self.dof_adr, np.arange(7))):
+            raise SimError("expected the arm's joints to be the scene's first 7 qpos/dof entries")
+        self.actuator_ids = np.array([_id(mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in n.actuators])
+        slide = _id(mujoco.mjtObj.mjOBJ_JOINT, n.tip_slide_joint)
+        self.slide_qpos, self.slide_dof = int(m.jnt_qposadr[slide]), int(m.jnt_dofadr[slide])
+        self.tip_geom = _id(mujoco.mjtObj.mjOBJ_GEOM, n.tip_geom)
+        self.table_geom = _id(mujoco.mjtObj.mjOBJ_GEOM, n.table_top_geom)
+        self.pen_body = _id(mujoco.mjtObj.mjOBJ_BODY, n.pen_body)
+        self.grip_site = _id(mujoco.mjtObj.mjOBJ_SITE, n.grip_site)
+        self.tip_site = _id(mujoco.mjtObj.mjOBJ_SITE, n.tip_site)
+        self.tip_nominal_site = _id(mujoco.mjtObj.mjOBJ_SITE, n.tip_nominal_site)
+
+        # servo parameters as written in the MJCF, kept to switch modes back and forth
+        self._servo_gain = m.actuator_gainprm.copy()
+        self._servo_bias = m.actuator_biasprm.copy()
+        self._servo_ctrlrange = m.actuator_ctrlrange.copy()
+        self._gravcomp = m.body_gravcomp.copy()
+        self.kp = m.actuator_gainprm[self.actuator_ids, 0].copy()
+        self.kv = -m.actuator_biasprm[self.actuator_ids, 2].copy()
+
+        # fixed frames, read from the compiled scene at q = 0
+        d = self.data
+        mujoco.mj_resetData(m, d)
+        mujoco.mj_forward(m, d)
+        self.world_T_base = _T(d.xpos[_id(mujoco.mjtObj.mjOBJ_BODY, n.base_body)],
+                               d.xmat[_id(mujoco.mjtObj.mjOBJ_BODY, n.base_body)])
+        site = _id(mujoco.mjtObj.mjOBJ_SITE, n.drawing_site)
+        self.world_T_table = _T(d.site_xpos[site], d.site_xmat[site])
+        self.base_T_table = np.linalg.inv(self.world_T_base) @ self.world_T_table
+        self.table_T_world = np.linalg.inv(self.world_T_table)
+        link7 = _id(mujoco.mjtObj.mjOBJ_BODY, n.link7_body)
+        world_T_link7 = _T(d.xpos[link7], d.xmat[link7])
+        link7_T_world = np.linalg.inv(world_T_link7)
+        link7_T_tip = link7_T_world @ _T(d.site_xpos[self.tip_nominal_site], d.site_xmat[self.tip_nominal_site])
+        self.link7_T_grip = link7_T_world @ _T(d.site_xpos[self.grip_site], d.site_xmat[self.grip_site])
+
+        # the pen (rigid body + refill, lumped) as an inertia in link 7's frame, for the dynamics
+        pen_inertia = pin.Inertia.Zero()
+        for b in range(m.nbody):
+            if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b).startswith("iiwa/pen/") and m.body_mass[b] > 0:
+                link7_T_inertial = link7_T_world @ _T(d.xipos[b], d.ximat[b])
+                inertia_local = pin.Inertia(float(m.body_mass[b]), np.zeros(3), np.diag(m.body_inertia[b]))
+                pen_inertia += pin.SE3(link7_T_inertial[:3, :3].copy(), link7_T_inertial[:3, 3].copy()).act(inertia_local)
+        self.kin = ArmKinematics(ROBOT_XML, link7_T_tip, pen_inertia)
+        self.base_R_pen_down = self.base_T_table[:3, :3] @ TABLE_R_PEN_DOWN
+
+        # posture: the pen touching the centre of the drawing area, solved from the home pose
+        sol = solve_pose(self.kin, self.base_T_tip_target(np.zeros((1, 3)))[0], self.kin.home_pose,
+                         self.kin.home_pose, IKOptions(max_iter=500))
+        if not sol.converged:
+            raise SimError(f"the drawing centre is unreachable from the home pose (residual {sol.residual_m:.2e} m)")
+        self.q_centre = sol.q
+        self.set_control(control)
+
+    # -- frames ---------------------------------------------------------------------
+    def base_T_tip_target(self, table_xyz: np.ndarray) -> np.ndarray:
+        """Tip poses (N, 4, 4) in the base frame for tip positions (N, 3) in the table frame, pen down."""
+        p = np.asarray(table_xyz, dtype=float)
+        T = np.zeros((len(p), 4, 4))
+        T[:, :3, :3] = self.base_R_pen_down
+        T[:, :3, 3] = p @ self.base_T_table[:3, :3].T + self.base_T_table[:3, 3]
+        T[:, 3, 3] = 1.0
+        return T
+
+    def table_xy_of_q(self, q_path: np.ndarray) -> np.ndarray:
+        """Nominal pen-tip x, y (P, 2) in the table frame from joint angles (P, 7), as the encoders see it."""
+        base_p = self.kin.tip_positions(np.atleast_2d(q_path))
+        table_T_base = np.linalg.inv(self.base_T_table)
+        return (base_p @ table_T_base[:3, :3].T + table_T_base[:3, 3])[:, :2]
+
+    def solve_ik(self, table_xyz: np.ndarray, q_init: np.ndarray | None = None, label: str = "path sample") -> np.ndarray:
+        """Joint path (P, 7) putting the nominal tip at ``table_xyz`` (P, 3) with the pen perpendicular to the table.
+
+        Raises ``IKError`` naming the first unreachable or singular sample.
+        """
+        p = np.asarray(table_xyz, dtype=float)
+        if p.ndim != 2 or p.shape[1] != 3 or not np.all(np.isfinite(p)):
+            raise SimError(f"table_xyz must be a finite (P, 3) array in metres; got shape {p.shape}")
+        q0 = self.q_centre if q_init is None else np.asarray(q_init, dtype=float)
+        return solve_path(self.kin, self.base_T_tip_target(p), q0, self.q_centre, self.ik_options, label=label)
+
+    # -- control modes ----------------------------------------------------------------
+    def set_control(self, control: str) -> None:
+        """Switch the actuators to ``"servo"``, ``"computed_torque"`` or ``"compliant"`` (teaching)."""
+        m, a = self.model, self.actuator_ids
+        m.actuator_gainprm[:] = self._servo_gain
+        m.actuator_biasprm[:] = self._servo_bias
+        m.actuator_ctrlrange[:] = self._servo_ctrlrange
+        m.body_gravcomp[:] = self._gravcomp
+        if control == "servo":
+            pass
+        elif control == "computed_torque":
+            m.actuator_gainprm[a, :] = 0.0
+            m.actuator_gainprm[a, 0] = 1.0
+            m.actuator_biasprm[a, :] = 0.0
+            m.actuator_ctrlrange[a, 0] = -self.kin.effort_limit
+            m.actuator_ctrlrange[a, 1] = self.kin.effort_limit
+            m.body_gravcomp[:] = 0.0  # RNEA compensates gravity, the pen included
+        elif control == "compliant":
+            m.actuator_gainprm[a, :] = 0.0
+            m.actuator_biasprm[a, :] = 0.0
+            m.actuator_biasprm[a, 2] = -self.teach_joint_damping
+        else:
+            raise SimError(f"control must be one of {CONTROL_MODES + ('compliant',)}; got {control!r}")
+        self._mode = control
+
+    #: joint damping of the gravity-compensated arm during teaching (N m s/rad)
+    teach_joint_damping = 2.0
+
+    # -- state --------------------------------------------------------------------------
+    def reset(self, q: np.ndarray) -> None:
+        """Reset the simulation to joint angles ``q`` at rest, refill fully out."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (N_JOINTS,) or not np.all(np.isfinite(q)):
+            raise SimError(f"q must be 7 finite joint angles (rad); got shape {q.shape}")
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        d.qpos[:N_JOINTS] = q
+        d.ctrl[self.actuator_ids] = q if self._mode == "servo" else 0.0
+        mujoco.mj_forward(m, d)
+
+    # -- viewer support -------------------------------------------------------------------
+    def link_geometry(self, include_static: bool = True) -> list[GeomShape]:
+        """Primitive shapes of the arm and pen (and, if ``include_static``, the table and pedestal)."""
+        m = self.model
+        out = []
+        for g in range(m.ngeom):
+            body = int(m.geom_bodyid[g])
+            bname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, body)
+            moving = bname.startswith("iiwa/")
+            gtype = _GEOM_TYPES.get(int(m.geom_type[g]))
+            if gtype is None or gtype == "plane" or (not moving and not include_static):
+                continue
+            size = {"sphere": 1, "capsule": 2, "cylinder": 2}.get(gtype, 3)
+            out.append(
+                GeomShape(
+                    name=mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g),
+                    type=gtype,
+                    size=tuple(float(s) for s in m.geom_size[g][:size]),
+                    body=bname,
+                    body_T_geom=_T_quat(m.geom_pos[g], m.geom_quat[g]),
+                    rgba=tuple(float(c) for c in m.geom_rgba[g]),
+                )
+            )
+        return out
+
+    def forward_kinematics(self, q: np.ndarray, tip_slide_m: float = 0.0) -> dict[str, np.ndarray]:
+        """``world_T_body`` (4x4) of every named body for arm joint angles ``q`` (7,).
+
+        Uses a scratch ``MjData``; the simulation state is untouched.
+        """
+        q = np.asarray(q, dtype=float)
+        if q.shape != (N_JOINTS,) or not np.all(np.isfinite(q)):
+            raise SimError(f"q must be 7 finite joint angles (rad); got shape {q.shape}")
+        if not -0.010 <= tip_slide_m <= 0.0:
+            raise SimError(f"tip_slide_m must be in [-0.010, 0] m (the refill's travel); got {tip_slide_m}")
+        m = self.model
+        if not hasattr(self, "_scratch"):
+            self._scratch = mujoco.MjData(m)
+        d = self._scratch
+        d.qpos[:N_JOINTS] = q
+        d.qpos[self.slide_qpos] = tip_slide_m
+        mujoco.mj_kinematics(m, d)
+        return {
+            mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b): _T(d.xpos[b], d.xmat[b])
+            for b in range(m.nbody)
+            if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b)
+        }
+
+    def draw(self, path_xy: np.ndarray, rate_hz: float = 50.0) -> "Any":
+        """Draw ``path_xy`` (P, 2) m in the table's drawing frame, sampled at ``rate_hz``; see ``sim.drawing.draw``."""
+        from .drawing import draw
+
+        return draw(self, path_xy, rate_hz)
+
+    def teach(
+        self, hand_xy: np.ndarray, rate_hz: float = 50.0, seed: int | None = None, **kwargs: Any
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Simulated kinesthetic teaching of ``hand_xy`` (P, 2); returns the 50 Hz recording ``t`` (Q,), ``y`` (Q, 2).
+
+        See ``sim.teaching.teach``.
+        """
+        from .teaching import teach
+
+        rec = teach(self, hand_xy, rate_hz, seed=seed, **kwargs)
+        return rec.t, rec.y
