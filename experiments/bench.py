@@ -95,7 +95,7 @@ def our_adapters() -> list[Adapter]:
 
         ver = version("dmpplus")
     except Exception:
-        ver = None
+        ver = getattr(dp, "__version__", None)
 
     def rollout(model, t):
         return model.rollout()
@@ -453,8 +453,8 @@ def render_markdown(report: dict) -> str:
                 continue
             a = r["alignment"]
             flag = "SHIFTED" if a["shifted"] else ""
-            if a["at_search_edge"] and a["best_shift"] != 0:
-                flag = (flag + " edge").strip()
+            if flag and a["at_search_edge"]:
+                flag += " (edge of search)"
             lines.append(
                 f"| {n} | {m} | {_fmt_e(r['mse'])} | {a['best_shift']:+d} | "
                 f"{_fmt_e(a['mse_best_shift'])} | {flag} | {paper_s} |"
@@ -512,10 +512,13 @@ def render_markdown(report: dict) -> str:
                 f"{s['tracemalloc_peak_mb']:.1f} | {_fmt_e(s['mse'])} |"
             )
     lines += ["", "## Method parameters", ""]
+    settings = report.get("our_model_settings", {})
     for m, d in report["methods"].items():
         ver = d.get("version") or "?"
         status = "" if d["available"] else " (skipped)"
         params = ", ".join(f"{k}={v}" for k, v in d["params"].items())
+        if m in settings:
+            params += "; defaults: " + ", ".join(f"{k}={v}" for k, v in settings[m].items())
         note = f" -- {d['notes']}" if d.get("notes") else ""
         lines.append(f"- `{m}` ({d['library']} {ver}){status}: {params}{note}")
     lines.append("")

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from experiments import bench
+from experiments import bench, peers
 
 
 @pytest.fixture(scope="module")
@@ -102,3 +102,17 @@ def test_refuses_non_empty_out(tmp_path):
     with pytest.raises(SystemExit):
         bench.run(tmp_path, quick=True, progress=False)
     assert (tmp_path / "keep.txt").read_text() == "x"
+
+
+def test_missing_peers_are_skipped(tmp_path, monkeypatch):
+    for mod in ("movement_primitives", "movement_primitives.dmp", "pydmps", "pydmps.dmp_discrete"):
+        monkeypatch.setitem(__import__("sys").modules, mod, None)  # makes the import fail
+    adapters = peers.peer_adapters()
+    assert adapters and not any(a.available for a in adapters)
+    assert all(peers.PIP_HINT in a.skip_reason for a in adapters)
+    monkeypatch.setattr(bench, "QUICK", {**bench.QUICK, "kernels": [10]})
+    report = bench.run(tmp_path / "out", quick=True, scale=False, progress=False)
+    assert set(report["skipped"]) == {a.name for a in adapters}
+    assert {r["method"] for r in report["results"]} == {"dmpplus_lwr", "dmpplus_global", "dmp"}
+    assert report["speed_ratios"] == [] and report["scale"] == []
+    assert "Skipped peers" in (tmp_path / "out" / "bench.md").read_text()
