@@ -13,6 +13,7 @@ from .errors import DMPError, DMPWarning
 from .io import load_model as load
 from .metrics import mse, resample_uniform
 from .model import DMP, DMPPlus, DMPStepper
+from .selection import KernelSelection, select_n_kernels
 from .trajectories import figure_eight, minimum_jerk
 
 __all__ = [
@@ -26,5 +27,7 @@ __all__ = [
     "resample_uniform",
     "minimum_jerk",
     "figure_eight",
+    "select_n_kernels",
+    "KernelSelection",
 ]
 __version__ = "0.1.0"

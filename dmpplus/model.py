@@ -50,6 +50,7 @@ class _MovementPrimitive:
         self.beta_z = v.positive_float(self.alpha_z / 4.0 if beta_z is None else beta_z, "beta_z")
         self.alpha_x = v.positive_float(self.alpha_z / 3.0 if alpha_x is None else alpha_x, "alpha_x")
         self._state: dict[str, Any] | None = None
+        self._reproduction: np.ndarray | None = None  # cached rollout on the training grid, (P, D)
 
     # ------------------------------------------------------------------ parameters
     @property
@@ -129,6 +130,22 @@ class _MovementPrimitive:
         """A deep copy (learned parameters included)."""
         return copy.deepcopy(self)
 
+    @property
+    def updated_kernels(self) -> np.ndarray:
+        """Indices of the kernels re-learned by the :meth:`DMPPlus.update` that made this model."""
+        if self._state is None or "updated_kernels" not in self._state:
+            return np.zeros(0, dtype=np.int64)
+        return np.asarray(self._state["updated_kernels"], dtype=np.int64).copy()
+
+    def partial_fit(self, t_chunk, y_chunk, *, duration=None, goal=None, forgetting: float = 1.0):
+        """Online learning from a demonstration that arrives in chunks (recursive least squares).
+
+        See :func:`dmpplus.online.partial_fit`. Returns ``self``.
+        """
+        from .online import partial_fit
+
+        return partial_fit(self, t_chunk, y_chunk, duration=duration, goal=goal, forgetting=forgetting)
+
     # ------------------------------------------------------------------ kernels (overridden)
     def _basis(self, x: np.ndarray, centers: np.ndarray, widths: np.ndarray) -> np.ndarray:
         raise NotImplementedError
@@ -176,7 +193,24 @@ class _MovementPrimitive:
         return self
 
     def _after_fit(self) -> None:
-        """Hook for subclasses (e.g. to reset update bookkeeping)."""
+        """Called whenever the learned parameters change: drops derived caches."""
+        self._reproduction = None
+
+    def _training_reproduction(self) -> np.ndarray:
+        """The reproduction on the training grid with the learned endpoints, ``(P, D)``; cached.
+
+        Algorithm 1 needs the current reproduction around a modification; caching it makes the
+        cost of an update grow with the segment rather than with the whole movement.
+        """
+        if self._reproduction is None:
+            s = self._state
+            x = phase(np.arange(s["n_samples"]) * s["dt"], s["duration"], self.alpha_x)
+            f = self._forcing(x, s)
+            self._reproduction = integrate(
+                f, s["start"], s["z0"], s["goal"], s["dt"] / s["duration"], self.alpha_z, self.beta_z, s["n_samples"]
+            )
+            self._reproduction.setflags(write=False)
+        return self._reproduction
 
     # ------------------------------------------------------------------ evaluation
     def phase(self, t) -> np.ndarray:
@@ -233,6 +267,9 @@ class _MovementPrimitive:
         Returns ``(P, D)``, or ``(P,)`` if fitted on a 1-D demonstration.
         """
         s = self._require_fitted("rollout")
+        if t is None and duration is None and start is None and goal is None and start_velocity is None:
+            y = self._training_reproduction().copy()
+            return y[:, 0] if s["one_dim"] else y
         if t is None:
             t = self.training_times
             if duration is None:
@@ -344,7 +381,7 @@ class DMP(_MovementPrimitive):
             psi = basis(xs)
             return psi * (xs / (psi.sum(axis=1) + self.norm_eps))[:, None]
 
-        return global_least_squares(x, f, design, self.ridge), None
+        return global_least_squares(x.shape[0], f, lambda a, b: design(x[a:b]), self.ridge), None
 
 
 class DMPPlus(_MovementPrimitive):
@@ -377,6 +414,16 @@ class DMPPlus(_MovementPrimitive):
     def biases(self) -> np.ndarray:
         """Learned local biases ``b_i``, ``(N, D)``."""
         return self._require_fitted("biases")["biases"].copy()
+
+    def update(self, t_seg, y_seg, **options) -> "DMPPlus":
+        """Algorithm 1: correct the movement by a partial demonstration, re-learning only the kernels it touches.
+
+        Returns a new model; this one is left unchanged. See :func:`dmpplus.update.update` for the
+        options (``clock``, ``method``, ``blend``, ``phi``, ``max_kernels``, ``align_tol``).
+        """
+        from .update import update
+
+        return update(self, t_seg, y_seg, **options)
 
     @property
     def theta(self) -> np.ndarray:
@@ -412,6 +459,6 @@ class DMPPlus(_MovementPrimitive):
             psi /= (psi.sum(axis=1) + self.epsilon)[:, None]
             return np.hstack([psi * xs[:, None], psi])
 
-        theta = global_least_squares(x, f, design, self.ridge)
+        theta = global_least_squares(x.shape[0], f, lambda a, b: design(x[a:b]), self.ridge)
         n = centers.shape[0]
         return theta[:n], theta[n:]

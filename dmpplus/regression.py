@@ -26,29 +26,41 @@ def _chunks(n: int, size: int = CHUNK_ROWS):
         yield s, min(n, s + size)
 
 
-def _moments(x: np.ndarray, columns: np.ndarray, basis: Basis) -> np.ndarray:
-    """``sum_k psi_i(x_k) columns[k]`` for every kernel, ``(N, C)``, one matrix product per chunk."""
+def lwr_moments(x: np.ndarray, f: np.ndarray, basis: Basis, sample_weights: np.ndarray | None = None) -> np.ndarray:
+    """Kernel-weighted moments ``sum_k psi_i(x_k) q_k [1, x, x^2, f, x f]``, ``(N, 3 + 2D)``.
+
+    One matrix product per chunk gathers every kernel's sums of eq. (9) at once. ``sample_weights``
+    ``q`` (default 1) carry the forgetting factor of recursive least squares.
+    """
+    cols = np.column_stack([np.ones_like(x), x, x * x, f, x[:, None] * f])
+    if sample_weights is not None:
+        cols *= sample_weights[:, None]
     total = None
     for s, e in _chunks(x.shape[0]):
-        m = basis(x[s:e]).T @ columns[s:e]
+        m = basis(x[s:e]).T @ cols[s:e]
         total = m if total is None else total + m
     return total
 
 
-def lwr_with_bias(
-    x: np.ndarray, f: np.ndarray, basis: Basis, centers: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. (9): per kernel, weighted least squares of ``f ~ w x + b`` with weights ``psi_i``.
+def shift_moments(m: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """Moments of ``f + offset`` from moments of ``f`` (offset ``(D,)``), e.g. a goal given late."""
+    d = (m.shape[1] - 3) // 2
+    out = m.copy()
+    out[:, 3 : 3 + d] += m[:, :1] * offset
+    out[:, 3 + d :] += m[:, 1:2] * offset
+    return out
 
-    The weighted moments are gathered for all kernels by one matrix product, then centred on each
-    kernel (``u = x - c_i``) before the 2x2 solve, for conditioning; the result is mapped back to
-    the paper's ``(w_i, b_i)``. Degenerate kernels fall back, with a :class:`DMPWarning`: a kernel
-    with no sample in its window gets ``w = b = 0`` (it contributes nothing); one whose 2x2 system
-    is singular (one sample, or all at one phase) gets ``w = 0`` and ``b`` the weighted mean.
+
+def solve_lwr_with_bias(m: np.ndarray, centers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (9) for every kernel from its moments: weighted least squares of ``f ~ w x + b``.
+
+    The moments are centred on each kernel (``u = x - c_i``) before the 2x2 solve, for
+    conditioning, and the result is mapped back to the paper's ``(w_i, b_i)``. Degenerate kernels
+    fall back, with a :class:`DMPWarning`: a kernel with no sample in its window gets ``w = b = 0``
+    (it contributes nothing); one whose 2x2 system is singular (one sample, or all at one phase)
+    gets ``w = 0`` and ``b`` the weighted mean.
     """
-    d = f.shape[1]
-    cols = np.column_stack([np.ones_like(x), x, x * x, f, x[:, None] * f])
-    m = _moments(x, cols, basis)
+    d = (m.shape[1] - 3) // 2
     s_w, s_x, s_xx = m[:, 0], m[:, 1], m[:, 2]
     s_f, s_xf = m[:, 3 : 3 + d], m[:, 3 + d :]
     c = centers
@@ -69,43 +81,52 @@ def lwr_with_bias(
             f"{np.flatnonzero(empty).tolist()} have no sample in their window (w = b = 0), "
             f"{np.flatnonzero(mean_only).tolist()} have a singular 2x2 system (w = 0, b = weighted mean)",
             DMPWarning,
-            stacklevel=4,
+            stacklevel=5,
         )
     return w, b_centred - w * c[:, None]
 
 
-def lwr_without_bias(x: np.ndarray, f: np.ndarray, basis: Basis) -> np.ndarray:
+def solve_lwr_without_bias(m: np.ndarray) -> np.ndarray:
     """The classic per-kernel LWR of eq. (3): ``w_i = sum psi x f / sum psi x^2`` (through the origin)."""
-    m = _moments(x, np.column_stack([x * x, x[:, None] * f]), basis)
-    s_xx, s_xf = m[:, 0], m[:, 1:]
+    d = (m.shape[1] - 3) // 2
+    s_xx, s_xf = m[:, 2], m[:, 3 + d :]
     ok = s_xx > 0
     if not np.all(ok):
         warnings.warn(
             f"degenerate kernels {np.flatnonzero(~ok).tolist()}: no support in the data (w = 0)",
             DMPWarning,
-            stacklevel=4,
+            stacklevel=5,
         )
     return np.where(ok[:, None], s_xf / np.where(ok, s_xx, 1.0)[:, None], 0.0)
 
 
+def lwr_with_bias(x, f, basis: Basis, centers) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (9) on a whole demonstration (see :func:`solve_lwr_with_bias`)."""
+    return solve_lwr_with_bias(lwr_moments(x, f, basis), centers)
+
+
+def lwr_without_bias(x, f, basis: Basis) -> np.ndarray:
+    """The classic LWR of eq. (3) on a whole demonstration (see :func:`solve_lwr_without_bias`)."""
+    return solve_lwr_without_bias(lwr_moments(x, f, basis))
+
+
 def global_least_squares(
-    x: np.ndarray, f: np.ndarray, design: Callable[[np.ndarray], np.ndarray], ridge: float
+    n_rows: int, f: np.ndarray, design_rows: Callable[[int, int], np.ndarray], ridge: float
 ) -> np.ndarray:
     """All parameters jointly: ``min ||Phi theta - f||^2 + ridge ||theta||^2``.
 
-    ``design(x)`` returns the ``(rows, M)`` design matrix of a chunk. The chunks are reduced by a
-    streaming QR (``R`` and ``Q^T f`` updated chunk by chunk), which keeps the conditioning of a
-    direct least-squares solve without storing ``Phi``. Rank deficiency is handled by a
-    minimum-norm solve of the final triangular system. Returns ``theta`` ``(M, D)``.
+    ``design_rows(s, e)`` returns rows ``s..e-1`` of the ``(n_rows, M)`` design matrix. The chunks are
+    reduced by a streaming QR (``R`` and ``Q^T f`` updated chunk by chunk), which keeps the
+    conditioning of a direct least-squares solve without storing ``Phi``. Rank deficiency is
+    handled by a minimum-norm solve of the final triangular system. Returns ``theta`` ``(M, D)``.
     """
     r = None
     qtf = None
-    if ridge > 0:
-        m = design(x[:1]).shape[1]
-        r = np.sqrt(ridge) * np.eye(m)
-        qtf = np.zeros((m, f.shape[1]))
-    for s, e in _chunks(x.shape[0]):
-        phi = design(x[s:e])
+    for s, e in _chunks(n_rows):
+        phi = design_rows(s, e)
+        if r is None and ridge > 0:
+            r = np.sqrt(ridge) * np.eye(phi.shape[1])
+            qtf = np.zeros((phi.shape[1], f.shape[1]))
         a = phi if r is None else np.vstack([r, phi])
         rhs = f[s:e] if qtf is None else np.vstack([qtf, f[s:e]])
         q, r = np.linalg.qr(a, mode="reduced")

@@ -1,0 +1,45 @@
+"""Choosing the number of kernels by eq. (10): the smallest N whose reproduction MSE is below phi."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from . import _validation as v
+from .errors import DMPError
+from .metrics import mse
+
+
+@dataclass(frozen=True)
+class KernelSelection:
+    """Result of :func:`select_n_kernels`: the chosen N, its model, and the MSE of every N tried."""
+
+    n_kernels: int
+    mse: float
+    model: object
+    mse_by_n: dict[int, float] = field(default_factory=dict)
+
+
+def select_n_kernels(t, y, phi: float, *, n_max: int = 100, n_min: int = 2, kind=None, **model_options) -> KernelSelection:
+    """Eq. (10): the smallest ``N`` in ``n_min..n_max`` with reproduction MSE ``< phi``.
+
+    ``kind`` is the model class (default :class:`~dmpplus.DMPPlus`); ``model_options`` go to its
+    constructor. Raises :class:`DMPError` naming the best ``N`` found when none meets ``phi``.
+    """
+    from .model import DMPPlus
+
+    kind = DMPPlus if kind is None else kind
+    phi = v.positive_float(phi, "phi")
+    n_min = v.kernel_count(n_min, "n_min")
+    n_max = v.kernel_count(n_max, "n_max", minimum=n_min)
+    tried: dict[int, float] = {}
+    for n in range(n_min, n_max + 1):
+        model = kind(n, **model_options).fit(t, y)
+        err = mse(y, model.rollout())
+        tried[n] = err
+        if err < phi:
+            return KernelSelection(n, err, model, tried)
+    best = min(tried, key=tried.get)
+    raise DMPError(
+        f"no N in {n_min}..{n_max} reaches MSE < phi = {phi:.3g}; the best was N = {best} "
+        f"with MSE {tried[best]:.3g}. Raise n_max or phi"
+    )

@@ -1,0 +1,244 @@
+"""Algorithm 1: modify a learned DMP+ movement by re-learning only the kernels a partial demonstration touches.
+
+Samples are ``(P, D)``. Kernels are ordered by decreasing centre (``c_1 = 1`` at the start).
+
+How an update proceeds (``model.update(t_seg, y_seg)``):
+
+1. **Clock.** With ``clock="movement"`` (default) ``t_seg`` is on the learned movement's clock and
+   must lie inside its time span. With ``clock="own"`` the segment was recorded on its own clock
+   (any start, any duration): its first and last points are matched to the nearest points of the
+   current reproduction (the last one searched after the first), and its time is mapped linearly
+   onto the interval between them. Ends farther than ``align_tol`` from the reproduction are refused.
+2. **Splice** (Algorithm 1, lines 5-6). The segment is interpolated onto the training grid inside
+   ``[l, m]`` and replaces the current reproduction there. The targets of eq. (7) use second
+   differences, so a bare splice puts spikes into them where the segment's velocity or position
+   does not meet the old path. By default the joins are **blended**: over the first and last
+   ``blend`` fraction of the segment (10 %) the signal passes from the old reproduction to the
+   segment with the quintic smoothstep ``10 s^3 - 15 s^4 + 6 s^5``, which keeps position, velocity
+   and acceleration continuous. This changes the segment inside those two short windows only
+   (``blend=0`` gives the paper's bare splice). A segment that reaches the end of the movement
+   moves the goal to its last point; one that starts at the beginning moves the start.
+3. **Kernel range** (lines 1-4). The kernels whose truncated windows ``|x - c_i| <= theta_i``
+   intersect the segment's phase interval ``[x(m), x(l)]`` are ``i_min..i_max``; the samples they
+   model span ``[c_imax - theta_imax, c_imin + theta_imin]`` in phase.
+4. **Re-learning** (line 6). ``method="lsq"`` (default) fits the touched kernels' weights and
+   biases jointly by least squares to the spliced targets, with every other kernel held fixed at
+   its parameters (their contribution is subtracted). ``method="paper"`` re-learns each touched
+   kernel by eq. (9) alone, exactly as Algorithm 1 states. Both leave every other kernel's
+   weights, biases, centres and widths bit for bit as they were.
+5. **More kernels** (the remark after Algorithm 1). With ``phi`` given, if the reproduction's MSE
+   against the spliced signal over the re-learned range is not below ``phi``, the touched kernels
+   are replaced by more kernels evenly spaced in time over the same phase interval (widths by
+   eq. (11) on the new spacing), one more at a time, up to ``max_kernels`` in the range.
+
+The new model's :attr:`updated_kernels` holds the indices (in the new model) of the re-learned kernels.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from . import _validation as v
+from .dynamics import forcing_targets, phase
+from .errors import DMPError, DMPWarning
+from .kernels import truncation_radius
+from .regression import global_least_squares, lwr_moments, solve_lwr_with_bias
+from .trajectories import minimum_jerk_profile
+
+METHODS = ("lsq", "paper")
+CLOCKS = ("movement", "own")
+
+
+def _align_own_clock(t_seg, y_seg, grid, repro, align_tol):
+    """Map a segment on its own clock onto the movement's clock by nearest points (step 1)."""
+    d_first = np.linalg.norm(repro - y_seg[0], axis=1)
+    k_l = int(np.argmin(d_first[:-1]))
+    d_last = np.linalg.norm(repro[k_l + 1 :] - y_seg[-1], axis=1)
+    k_m = k_l + 1 + int(np.argmin(d_last))
+    if align_tol is None:
+        align_tol = 0.05 * float(np.linalg.norm(np.ptp(repro, axis=0)) or 1.0)
+    for which, k, dist in (("first", k_l, d_first[k_l]), ("last", k_m, d_last[k_m - k_l - 1])):
+        if dist > align_tol:
+            raise DMPError(
+                f"the segment's {which} point is {dist:.4g} from the nearest point of the learned path "
+                f"(sample {k}, t = {grid[k]:.4g} s); expected at most align_tol = {align_tol:.4g}. "
+                "A partial demonstration on its own clock must start and end on the learned path"
+            )
+    t_mapped = grid[k_l] + (t_seg - t_seg[0]) * ((grid[k_m] - grid[k_l]) / (t_seg[-1] - t_seg[0]))
+    t_mapped[0], t_mapped[-1] = grid[k_l], grid[k_m]
+    return t_mapped
+
+
+def _splice(repro, grid, t_seg, y_seg, k_l, k_m, blend, at_start, at_end):
+    """Spliced signal on samples ``k_l..k_m``, blended into the old path at interior joins (step 2)."""
+    tt = grid[k_l : k_m + 1]
+    seg = np.column_stack([np.interp(tt, t_seg, y_seg[:, d]) for d in range(y_seg.shape[1])])
+    old = repro[k_l : k_m + 1]
+    n = seg.shape[0]
+    w = np.ones(n)
+    nb = int(round(blend * (n - 1)))
+    if nb >= 1:
+        ramp = minimum_jerk_profile(np.arange(1, nb + 1) / (nb + 1))
+        if not at_start:
+            w[:nb] = ramp
+        if not at_end:
+            w[n - nb :] = ramp[::-1]
+    return old + w[:, None] * (seg - old)
+
+
+def _placed_in_range(c_first: float, c_last: float, n: int, alpha_x: float, width: float, tau: float):
+    """``n`` kernels evenly spaced in time between two centres, widths by eq. (11) on that spacing."""
+    t_first, t_last = -np.log(c_first) * tau / alpha_x, -np.log(c_last) * tau / alpha_x
+    c = np.exp(-alpha_x * np.linspace(t_first, t_last, n) / tau)
+    c[0], c[-1] = c_first, c_last
+    gaps = np.diff(c)
+    h = np.empty(n)
+    h[:-1] = width / gaps**2
+    h[-1] = h[-2]
+    return c, h
+
+
+def _relearn(model, s, centers, widths, weights, biases, lo, hi, x, f, method, ridge):
+    """Re-learn kernels ``lo..hi`` (inclusive) on phase samples ``x`` with targets ``f`` (step 4)."""
+    idx = np.arange(lo, hi + 1)
+    if method == "paper":
+        basis = lambda xs: model._basis(xs, centers[idx], widths[idx])  # noqa: E731
+        w, b = solve_lwr_with_bias(lwr_moments(x, f, basis), centers[idx])
+    else:
+        theta = truncation_radius(widths, model.truncation)
+        near = np.flatnonzero((centers - theta <= x[0]) & (centers + theta >= x[-1]))
+        fixed = near[(near < lo) | (near > hi)]
+        psi_all = model._basis(x, centers[near], widths[near])
+        den = psi_all.sum(axis=1) + model.epsilon
+        pos = np.searchsorted(near, idx)
+        psi_fixed = psi_all[:, np.searchsorted(near, fixed)]
+        f_fixed = (psi_fixed @ weights[fixed] * x[:, None] + psi_fixed @ biases[fixed]) / den[:, None]
+        psi_t = psi_all[:, pos] / den[:, None]
+
+        rows = lambda a, b: np.hstack([psi_t[a:b] * x[a:b, None], psi_t[a:b]])  # noqa: E731
+        theta_hat = global_least_squares(x.shape[0], f - f_fixed, rows, ridge)
+        w, b = theta_hat[: idx.size], theta_hat[idx.size :]
+    weights[idx], biases[idx] = w, b
+
+
+def update(
+    model,
+    t_seg,
+    y_seg,
+    *,
+    clock: str = "movement",
+    method: str = "lsq",
+    blend: float = 0.1,
+    phi: float | None = None,
+    max_kernels: int | None = None,
+    align_tol: float | None = None,
+    ridge: float = 0.0,
+):
+    """Algorithm 1 (see the module docstring). Returns a new :class:`~dmpplus.DMPPlus`."""
+    s = model._require_fitted("update")
+    if clock not in CLOCKS:
+        raise DMPError(f"clock must be one of {CLOCKS}; got {clock!r}")
+    if method not in METHODS:
+        raise DMPError(f"method must be one of {METHODS}; got {method!r}")
+    blend = v.nonnegative_float(blend, "blend")
+    if blend > 0.5:
+        raise DMPError(f"blend is the fraction of the segment used for each join and must be <= 0.5; got {blend}")
+    ridge = v.nonnegative_float(ridge, "ridge")
+    if phi is not None:
+        phi = v.positive_float(phi, "phi")
+    t_seg = v.time_vector(t_seg, "t_seg", min_samples=2)
+    y_seg, _ = v.samples(y_seg, t_seg.shape[0], "y_seg")
+    d = s["weights"].shape[1]
+    if y_seg.shape[1] != d:
+        raise DMPError(f"y_seg must have {d} dimension(s), like the learned movement; got {y_seg.shape[1]}")
+
+    n_samples, dt, tau = s["n_samples"], s["dt"], s["duration"]
+    grid = s["t0"] + np.arange(n_samples) * dt
+    repro = model._training_reproduction()
+    if clock == "own":
+        t_seg = _align_own_clock(t_seg, y_seg, grid, repro, align_tol)
+    tol = 1e-9 * max(1.0, abs(grid[-1]))
+    if t_seg[0] < grid[0] - tol or t_seg[-1] > grid[-1] + tol:
+        raise DMPError(
+            f"the segment spans t = {t_seg[0]:.6g}..{t_seg[-1]:.6g} s but the learned movement spans "
+            f"{grid[0]:.6g}..{grid[-1]:.6g} s; give t_seg on the movement's clock, or clock='own'"
+        )
+    k_l = max(0, int(np.ceil((t_seg[0] - grid[0]) / dt - 1e-6)))
+    k_m = min(n_samples - 1, int(np.floor((t_seg[-1] - grid[0]) / dt + 1e-6)))
+    if k_m - k_l < 1:
+        raise DMPError(
+            f"the segment t = {t_seg[0]:.6g}..{t_seg[-1]:.6g} s covers fewer than 2 samples of the "
+            f"learned movement's grid (dt = {dt:.4g} s)"
+        )
+    at_start, at_end = k_l == 0, k_m == n_samples - 1
+
+    spliced = _splice(repro, grid, t_seg, y_seg, k_l, k_m, blend, at_start, at_end)
+    z = repro.copy()
+    z[k_l : k_m + 1] = spliced
+    start = z[0].copy() if at_start else s["start"]
+    goal = z[-1].copy() if at_end else s["goal"]
+
+    # Algorithm 1, lines 1-2: kernels whose windows meet [x(m), x(l)].
+    x_grid = phase(np.arange(n_samples) * dt, tau, model.alpha_x)
+    centers, widths = s["centers"], s["widths"]
+    theta = truncation_radius(widths, model.truncation)
+    touched = np.flatnonzero((centers - theta <= x_grid[k_l]) & (centers + theta >= x_grid[k_m]))
+    if touched.size == 0:
+        raise DMPError("no kernel's window meets the segment; the model has no kernel there to update")
+    i_min, i_max = int(touched[0]), int(touched[-1])
+
+    def range_samples(c, h):
+        # lines 3-4: the samples modelled by kernels i_min..i_max (targets exist for 0..P-3)
+        th = truncation_radius(h, model.truncation)
+        x_max, x_min = c[i_min] + th[i_min], c[i_max_now] - th[i_max_now]
+        lo = int(np.searchsorted(-x_grid, -x_max, side="left"))
+        hi = int(np.searchsorted(-x_grid, -x_min, side="right")) - 1
+        return max(0, lo), min(n_samples - 3, hi)
+
+    def fit_range(n_range):
+        nonlocal i_max_now
+        if n_range == i_max - i_min + 1:
+            c, h = centers.copy(), widths.copy()
+            wts, bs = s["weights"].copy(), s["biases"].copy()
+        else:
+            c_new, h_new = _placed_in_range(centers[i_min], centers[i_max], n_range, model.alpha_x, model.width, tau)
+            c = np.concatenate([centers[:i_min], c_new, centers[i_max + 1 :]])
+            h = np.concatenate([widths[:i_min], h_new, widths[i_max + 1 :]])
+            pad = np.zeros((n_range, d))
+            wts = np.concatenate([s["weights"][:i_min], pad, s["weights"][i_max + 1 :]])
+            bs = np.concatenate([s["biases"][:i_min], pad, s["biases"][i_max + 1 :]])
+        i_max_now = i_min + n_range - 1
+        lo, hi = range_samples(c, h)
+        seg_z = z[lo : hi + 3]
+        f, z0 = forcing_targets(seg_z, dt, tau, goal, model.alpha_z, model.beta_z)
+        _relearn(model, s, c, h, wts, bs, i_min, i_max_now, x_grid[lo : hi + 1], f, method, ridge)
+        new = type(model)(**model.get_params())
+        state = dict(s)
+        state.update(centers=c, widths=h, weights=wts, biases=bs, start=start, goal=goal)
+        if at_start:
+            state["z0"] = tau * (z[1] - z[0]) / dt
+        state["updated_kernels"] = np.arange(i_min, i_max_now + 1)
+        new._state = state
+        return new, lo, hi
+
+    i_max_now = i_max
+    n_range = i_max - i_min + 1
+    new, lo, hi = fit_range(n_range)
+    if phi is not None:
+        cap = 4 * n_range if max_kernels is None else v.kernel_count(max_kernels, "max_kernels", minimum=n_range)
+        while True:
+            err = float(np.mean((new._training_reproduction()[lo : hi + 3] - z[lo : hi + 3]) ** 2))
+            if err < phi or n_range >= cap:
+                break
+            n_range += 1
+            new, lo, hi = fit_range(n_range)
+        if err >= phi:
+            warnings.warn(
+                f"update: MSE {err:.3g} over the re-learned range is still >= phi = {phi:.3g} with "
+                f"{n_range} kernels there (max_kernels = {cap})",
+                DMPWarning,
+                stacklevel=3,
+            )
+    return new
