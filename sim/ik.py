@@ -3,13 +3,14 @@
 Each iteration (Newton step on SE(3), error expressed in the current tip frame):
 
     e   = log6(base_T_tip(q)^-1 base_T_target)                  (6,)
-    dq  = V diag(s / (s^2 + lambda^2)) U^T e                   damped least squares, J = U diag(s) V^T
-        + (I - J^+ J) k_post (q_post - q)                       exact null-space projector
+    dq  = J^T (J J^T + lambda^2 I)^-1 e                         damped least squares
+        + n n^T / (n . n) k_post (q_post - q)                   exact null-space projector I - J^+ J,
+                                                                n = generalised cross product of J's rows
     q  <- clip(q + dq, lower + margin, upper - margin)
 
 The posture term is projected with the exact projector ``I - J^+ J`` (not the
 damped pseudo-inverse, which leaks into the task and stalls convergence). A path
-is solved sample by sample, each warm-started from the previous solution, so
+is solved sample by sample, each warm-started by extrapolating the previous two solutions, so
 the joint path is continuous. Arrays of samples are ``(P, D)``.
 """
 
@@ -27,12 +28,27 @@ from .kinematics import N_JOINTS, ArmKinematics
 __all__ = ["IKOptions", "IKSolution", "solve_pose", "solve_path"]
 
 
+_EYE6 = np.eye(6)
+# columns of J kept for each of the 7 cofactors of the generalised cross product
+_COFACTOR_COLS = np.array([[c for c in range(N_JOINTS) if c != i] for i in range(N_JOINTS)])
+_COFACTOR_SIGNS = (-1.0) ** np.arange(N_JOINTS)
+
+
+def _null_direction(J: np.ndarray) -> np.ndarray:
+    """A vector spanning the null space of a 6x7 Jacobian (zero when J loses rank).
+
+    The generalised cross product of J's six rows: n_i = (-1)^i det(J without column i),
+    so J n = 0 exactly and ``n n^T / (n . n)`` is the exact null-space projector ``I - J^+ J``.
+    """
+    return _COFACTOR_SIGNS * np.linalg.det(J[:, _COFACTOR_COLS].transpose(1, 0, 2))
+
+
 @dataclass(frozen=True)
 class IKOptions:
     """Meta-parameters of the IK solver."""
 
-    tol_m: float = 1e-10
-    tol_rad: float = 1e-10
+    tol_m: float = 1e-9
+    tol_rad: float = 1e-9
     max_iter: int = 100
     damping: float = 1e-5
     posture_gain: float = 0.1
@@ -93,18 +109,20 @@ def solve_pose(
         e = pin.log6(base_T_tip.actInv(target)).vector
         err_m = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
         err_rad = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
-        if (err_m <= opts.tol_m and err_rad <= opts.tol_rad and it > 0) or it == opts.max_iter:
-            break  # s_min is from the last step's Jacobian, an iterate within the tolerance of q
-        U, s, Vt = np.linalg.svd(J)
-        s_min = float(s[-1])
-        dq = Vt[:6].T @ ((s / (s * s + lam2)) * (U.T @ e))
-        null = Vt[6]  # J has 6 rows, 7 columns: one null direction when J has rank 6
-        dq += null * (null @ (opts.posture_gain * (q_post - q)))
-        n = np.linalg.norm(dq)
+        JJt = J @ J.T
+        if (err_m <= opts.tol_m and err_rad <= opts.tol_rad) or it == opts.max_iter:
+            break
+        dq = J.T @ np.linalg.solve(JJt + lam2 * _EYE6, e)  # = V diag(s / (s^2 + lambda^2)) U^T e
+        null = _null_direction(J)
+        nn = null @ null
+        if nn > 0.0:
+            dq += null * ((null @ (opts.posture_gain * (q_post - q))) / nn)
+        n = math.sqrt(dq @ dq)
         if n > opts.max_step_rad:
             dq *= opts.max_step_rad / n
         q += dq
         np.clip(q, lo, hi, out=q)
+    s_min = math.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0))
     converged = err_m <= opts.tol_m and err_rad <= opts.tol_rad
     return IKSolution(q, err_m, err_rad, it, s_min, converged)
 
@@ -140,7 +158,9 @@ def solve_path(
     for i, target in enumerate(T):
         # the first sample may start far away: allow more iterations there
         o = opts if i else IKOptions(**{**opts.__dict__, "max_iter": max(opts.max_iter, 500)})
-        sol = solve_pose(kin, target, q, q_posture, o)
+        # warm start: linear extrapolation of the last two solutions (a second-order guess)
+        guess = 2.0 * q_path[i - 1] - q_path[i - 2] if i >= 2 else q
+        sol = solve_pose(kin, target, guess, q_posture, o)
         if sol.residual_m > residual_tol_m or sol.residual_rad > residual_tol_rad:
             where = f"{label} {i} (tip target {np.array2string(target[:3, 3], precision=4)} m in the base frame)"
             raise IKError(

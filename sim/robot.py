@@ -103,7 +103,7 @@ class DrawingRobot:
         ik_options: IKOptions | None = None,
         seed: int = 0,
         strict_torque: bool = False,
-        ct_natural_freq_rad_s: float = 40.0,
+        ct_natural_freq_rad_s: float = 150.0,
     ) -> None:
         if control not in CONTROL_MODES:
             raise SimError(f"control must be one of {CONTROL_MODES}; got {control!r}")
@@ -169,6 +169,7 @@ class DrawingRobot:
         world_T_link7 = _T(d.xpos[link7], d.xmat[link7])
         link7_T_world = np.linalg.inv(world_T_link7)
         link7_T_tip = link7_T_world @ _T(d.site_xpos[self.tip_nominal_site], d.site_xmat[self.tip_nominal_site])
+        self.link7_T_tip = link7_T_tip
         self.link7_T_grip = link7_T_world @ _T(d.site_xpos[self.grip_site], d.site_xmat[self.grip_site])
 
         # the pen (rigid body + refill, lumped) as an inertia in link 7's frame, for the dynamics
@@ -320,4 +321,14 @@ class DrawingRobot:
         from .teaching import teach
 
         rec = teach(self, hand_xy, rate_hz, seed=seed, **kwargs)
+        return rec.t, rec.y
+
+    def teach_partial(
+        self, hand_xy: np.ndarray, on_path_xy: np.ndarray, rate_hz: float = 50.0, seed: int | None = None,
+        **kwargs: Any,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Teaching of a partial demonstration ``hand_xy`` that starts and ends on ``on_path_xy``; returns ``t``, ``y``."""
+        from .teaching import teach_partial
+
+        rec = teach_partial(self, hand_xy, on_path_xy, rate_hz, seed, **kwargs)
         return rec.t, rec.y

@@ -31,7 +31,7 @@ class PenPlan:
     dwell_up_s: float = 0.1
     retreat_s: float = 0.5
     hold_s: float = 0.1
-    ik_rate_hz: float = 100.0
+    ik_rate_hz: float = 25.0  # joint splines through IK samples this dense stay within 0.1 um of the Cartesian spline
 
     def __post_init__(self) -> None:
         for name, v in self.__dict__.items():
