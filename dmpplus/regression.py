@@ -19,6 +19,8 @@ Basis = Callable[[np.ndarray], np.ndarray]
 
 #: A kernel's 2x2 system of eq. (9) counts as singular below this relative determinant.
 SINGULAR_RTOL = 1e-12
+#: Rows per Householder QR in the streaming solve; LAPACK slows sharply on taller blocks here.
+QR_ROWS = 1024
 
 
 def _chunks(n: int, size: int = CHUNK_ROWS):
@@ -116,20 +118,23 @@ def global_least_squares(
     """All parameters jointly: ``min ||Phi theta - f||^2 + ridge ||theta||^2``.
 
     ``design_rows(s, e)`` returns rows ``s..e-1`` of the ``(n_rows, M)`` design matrix. The chunks are
-    reduced by a streaming QR (``R`` and ``Q^T f`` updated chunk by chunk), which keeps the
-    conditioning of a direct least-squares solve without storing ``Phi``. Rank deficiency is
+    reduced by a streaming QR of the augmented matrix ``[Phi | f]`` (its ``R`` carries ``Q^T f`` in
+    its last columns, so ``Q`` is never formed), which keeps the conditioning of a direct
+    least-squares solve without storing ``Phi``. Rank deficiency is
     handled by a minimum-norm solve of the final triangular system. Returns ``theta`` ``(M, D)``.
     """
-    r = None
-    qtf = None
+    d = f.shape[1]
+    r = None  # R of the augmented matrix [Phi | f]: its last d columns hold Q^T f
     for s, e in _chunks(n_rows):
         phi = design_rows(s, e)
+        block = np.hstack([phi, f[s:e]])
         if r is None and ridge > 0:
-            r = np.sqrt(ridge) * np.eye(phi.shape[1])
-            qtf = np.zeros((phi.shape[1], f.shape[1]))
-        a = phi if r is None else np.vstack([r, phi])
-        rhs = f[s:e] if qtf is None else np.vstack([qtf, f[s:e]])
-        q, r = np.linalg.qr(a, mode="reduced")
-        qtf = q.T @ rhs
+            m = phi.shape[1]
+            r = np.hstack([np.sqrt(ridge) * np.eye(m), np.zeros((m, d))])
+        for a0 in range(0, block.shape[0], QR_ROWS):
+            part = block[a0 : a0 + QR_ROWS]
+            r = np.linalg.qr(part if r is None else np.vstack([r, part]), mode="r")
+    m = r.shape[1] - d
+    r, qtf = r[:m, :m], r[:m, m:]
     theta, *_ = scipy.linalg.lstsq(r, qtf, cond=1e-13, lapack_driver="gelsd")
     return theta
