@@ -98,7 +98,10 @@ def our_adapters() -> list[Adapter]:
         ver = getattr(dp, "__version__", None)
 
     def rollout(model, t):
-        return model.rollout()
+        # rollout() without arguments returns a reproduction cached on the model (it is built
+        # on the first call); rollout(t) on the same training grid recomputes it, so that is
+        # what is timed. measure() checks that both agree.
+        return model.rollout(t)
 
     def mk(name, factory, params):
         return Adapter(
@@ -112,13 +115,17 @@ def our_adapters() -> list[Adapter]:
         )
 
     return [
-        mk("dmpplus_lwr", lambda n: dp.DMPPlus(n_kernels=n, fit="lwr"), {"n_kernels": "N", "fit": "lwr", "other": "defaults"}),
+        mk(
+            "dmpplus_lwr",
+            lambda n: dp.DMPPlus(n_kernels=n, fit="lwr"),
+            {"n_kernels": "N", "fit": "lwr", "other": "defaults", "timed_rollout": "rollout(t)"},
+        ),
         mk(
             "dmpplus_global",
             lambda n: dp.DMPPlus(n_kernels=n, fit="global"),
-            {"n_kernels": "N", "fit": "global", "other": "defaults"},
+            {"n_kernels": "N", "fit": "global", "other": "defaults", "timed_rollout": "rollout(t)"},
         ),
-        mk("dmp", lambda n: dp.DMP(n_kernels=n), {"n_kernels": "N", "other": "defaults"}),
+        mk("dmp", lambda n: dp.DMP(n_kernels=n), {"n_kernels": "N", "other": "defaults", "timed_rollout": "rollout(t)"}),
     ]
 
 
@@ -269,6 +276,13 @@ def measure(adapter: Adapter, t, y, n_kernels: int, repeats: int, accuracy: bool
     except Exception as exc:
         row["error"] = f"{type(exc).__name__}: {exc}"
         return row
+    if not adapter.is_peer:
+        try:
+            y_default = np.asarray(model.rollout(), dtype=float)  # the public default call
+            row["default_rollout_maxdiff"] = float(np.max(np.abs(y_default - y_hat)))
+        except Exception as exc:  # pragma: no cover - defensive
+            row["default_rollout_maxdiff"] = None
+            row["default_rollout_error"] = f"{type(exc).__name__}: {exc}"
     row.update(
         fit_median_s=statistics.median(fit_times),
         fit_min_s=min(fit_times),
@@ -695,7 +709,8 @@ def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = Fal
             "shift_gain": SHIFT_GAIN,
             "timer": "time.perf_counter, gc disabled during timed loops, one warm-up call",
             "fit_span": "construct + fit (peers: constructor + imitate)",
-            "rollout_span": "rollout on the training grid incl. mapping to our grid",
+            "rollout_span": "rollout on the training grid incl. mapping to our grid; ours: rollout(t) "
+            "(rollout() with no argument returns a cached array)",
             "d2_data": "min jerk 0->1 and 0.5->-1",
             "scale_data": "min jerk 0->1, 0.5->-1, -0.2->0.3 over 1 s",
         },

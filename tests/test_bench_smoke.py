@@ -34,6 +34,7 @@ def test_files_and_json_structure(quick_report):
             assert row is not None and "error" not in row, row
             assert row["fit_median_s"] > 0 and row["rollout_median_s"] > 0
             assert row["finite"]
+            assert row["default_rollout_maxdiff"] < 1e-9  # rollout() == rollout(t) on the training grid
             a = row["alignment"]
             assert set(a["mse_by_shift"]) == {str(s) for s in range(-3, 4)}
             assert a["mse_by_shift"]["0"] == pytest.approx(row["mse"])
