@@ -56,8 +56,8 @@ class HandModel:
     grip_stiffness_n_m: float = 1500.0
     grip_damping_n_s_m: float = 40.0
     press_force_n: float = 3.0
-    rot_stiffness_n_m_rad: float = 6.0
-    rot_damping_n_m_s_rad: float = 0.3
+    rot_stiffness_n_m_rad: float = 40.0
+    rot_damping_n_m_s_rad: float = 1.0
     settle_s: float = 0.5
 
     def __post_init__(self) -> None:

@@ -1,0 +1,335 @@
+"""Tests of the simulated iiwa drawing testbed (sim/): kinematics, IK, drawing, teaching, CLI."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import json
+import re
+import warnings
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from sim import DrawingRobot, IKError, PathError, SimError, TorqueLimitError, UnstableSimulationError
+from sim.kinematics import ArmKinematics
+from sim.paths import circle, figure_eight
+from sim.scene import ROBOT_XML
+from sim.teaching import HandModel, teach, teach_partial
+
+SIM_DIR = Path(__file__).resolve().parent.parent / "sim"
+
+
+@pytest.fixture(scope="module")
+def robot() -> DrawingRobot:
+    return DrawingRobot(control="servo")
+
+
+@pytest.fixture(scope="module")
+def ct_robot() -> DrawingRobot:
+    return DrawingRobot(control="computed_torque")
+
+
+@pytest.fixture(scope="module")
+def eight_result(robot: DrawingRobot):
+    return robot.draw(figure_eight(0.20, 0.10, 10.0, 50.0), rate_hz=50.0)
+
+
+@pytest.fixture(scope="module")
+def circle_result(robot: DrawingRobot):
+    return robot.draw(circle(0.10, 8.0, 50.0), rate_hz=50.0)
+
+
+def _world_T(pos: np.ndarray, mat: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = np.asarray(mat).reshape(3, 3)
+    T[:3, 3] = pos
+    return T
+
+
+# -- one source of truth for the kinematics ------------------------------------------------------
+def test_mujoco_and_pinocchio_agree_on_pen_tip_pose(robot: DrawingRobot) -> None:
+    rng = np.random.default_rng(0)
+    m, d = robot.model, mujoco.MjData(robot.model)
+    base_T_world = np.linalg.inv(robot.world_T_base)
+    for q in rng.uniform(robot.kin.lower, robot.kin.upper, size=(50, 7)):
+        d.qpos[:7] = q
+        mujoco.mj_kinematics(m, d)
+        s = robot.tip_nominal_site
+        base_T_tip_mj = base_T_world @ _world_T(d.site_xpos[s], d.site_xmat[s])
+        base_T_tip_pin = robot.kin.base_T_tip(q)
+        assert np.linalg.norm(base_T_tip_mj[:3, 3] - base_T_tip_pin[:3, 3]) < 1e-9
+        rot_err = np.linalg.norm(pin.log3(base_T_tip_mj[:3, :3].T @ base_T_tip_pin[:3, :3]))
+        assert rot_err < 1e-9
+
+
+def test_pinocchio_reads_published_limits_from_the_robot_mjcf(robot: DrawingRobot) -> None:
+    np.testing.assert_allclose(robot.kin.effort_limit, [320, 320, 176, 176, 110, 40, 40])
+    np.testing.assert_allclose(robot.kin.velocity_limit, [1.4835, 1.4835, 1.7453, 1.3090, 2.2689, 2.3562, 2.3562])
+    np.testing.assert_allclose(robot.kin.upper, [2.96706, 2.09440, 2.96706, 2.09440, 2.96706, 2.09440, 3.05433])
+    # the flange is 1.306 m above the base at q = 0 (0.36 + 0.42 + 0.40 + 0.126)
+    assert robot.kin.base_T_frame(np.zeros(7), "flange")[2, 3] == pytest.approx(1.306, abs=1e-12)
+
+
+def test_pinocchio_mass_matrix_matches_mujoco_for_the_bare_arm() -> None:
+    kin = ArmKinematics(ROBOT_XML, np.eye(4))
+    m = mujoco.MjModel.from_xml_path(str(ROBOT_XML))
+    d = mujoco.MjData(m)
+    for q in np.random.default_rng(1).uniform(-1.5, 1.5, size=(10, 7)):
+        d.qpos[:] = q
+        mujoco.mj_forward(m, d)
+        M_mj = np.zeros((7, 7))
+        mujoco.mj_fullM(m, d, M_mj)
+        M_pin = pin.crba(kin.model, kin.data, q)
+        M_pin = np.triu(M_pin) + np.triu(M_pin, 1).T
+        np.testing.assert_allclose(M_pin, M_mj, atol=1e-10)
+        np.testing.assert_allclose(kin.gravity(q), d.qfrc_gravcomp, atol=1e-9)
+
+
+# -- inverse kinematics ------------------------------------------------------------------------------
+def test_ik_follows_a_figure_eight_to_a_micrometre_with_the_pen_perpendicular(robot: DrawingRobot) -> None:
+    xy = figure_eight(0.20, 0.10, 10.0, 50.0)
+    xyz = np.column_stack([xy, np.full(len(xy), -0.004)])
+    q = robot.solve_ik(xyz)
+    targets = robot.base_T_tip_target(xyz)
+    for qi, T in zip(q, targets):
+        base_T_tip = robot.kin.base_T_tip(qi)
+        assert np.linalg.norm(base_T_tip[:3, 3] - T[:3, 3]) < 1e-6
+        assert np.linalg.norm(pin.log3(base_T_tip[:3, :3].T @ T[:3, :3])) < 1e-6
+    assert np.all(q > robot.kin.lower) and np.all(q < robot.kin.upper)
+    # warm-started: the joint path is continuous (no branch flips between 50 Hz samples)
+    assert np.abs(np.diff(q, axis=0)).max() < 0.05
+
+
+def test_ik_refuses_an_unreachable_target_naming_the_sample_and_residual(robot: DrawingRobot) -> None:
+    xyz = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.9, 0.0, 0.0]])  # third sample 1.5 m from the base
+    with pytest.raises(IKError, match=r"sample 2 .*residual [0-9.e+-]+ m") as info:
+        robot.solve_ik(xyz)
+    assert "out of reach" in str(info.value)
+
+
+def test_ik_null_space_posture_does_not_move_the_pen(robot: DrawingRobot) -> None:
+    from sim.ik import IKOptions, solve_pose
+
+    T = robot.base_T_tip_target(np.array([[0.05, 0.05, 0.0]]))[0]
+    a = solve_pose(robot.kin, T, robot.q_centre, robot.q_centre, IKOptions(posture_gain=0.0))
+    b = solve_pose(robot.kin, T, robot.q_centre, robot.kin.home_pose, IKOptions(posture_gain=1.0, max_iter=300))
+    assert a.converged and b.converged
+    assert np.linalg.norm(b.q - a.q) > 1e-3  # the posture moved the elbow ...
+    np.testing.assert_allclose(robot.kin.base_T_tip(b.q), T, atol=1e-8)  # ... and not the pen
+
+
+# -- drawing ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("which", ["circle", "eight"])
+def test_servo_drawing_meets_the_ink_targets(which: str, circle_result, eight_result) -> None:
+    res = circle_result if which == "circle" else eight_result
+    assert res.contact_fraction >= 0.99
+    assert res.shape_rms_mm <= 0.5
+    assert res.drawn_rms_mm <= 1.0
+    assert res.max_torque_ratio <= 1.0 and not res.torque_limit_exceeded
+    assert 2.0 < res.mean_force_n < 8.0  # the spring-loaded tip presses a few newtons
+
+
+@pytest.mark.parametrize("which", ["circle", "eight"])
+def test_computed_torque_drawing_meets_the_ink_targets(which: str, ct_robot: DrawingRobot) -> None:
+    path = circle(0.10, 8.0, 50.0) if which == "circle" else figure_eight(0.20, 0.10, 10.0, 50.0)
+    res = ct_robot.draw(path, rate_hz=50.0)
+    assert res.control == "computed_torque"
+    assert res.contact_fraction >= 0.99
+    assert res.shape_rms_mm <= 0.5
+    assert res.drawn_rms_mm <= 1.0
+    assert res.max_torque_ratio <= 1.0
+
+
+def test_drawing_result_is_on_the_path_clock_with_consistent_shapes(eight_result) -> None:
+    res = eight_result
+    P, M, K = len(res.commanded), len(res.drawn), len(res.sim_t)
+    np.testing.assert_allclose(res.commanded_t, np.arange(P) / 50.0)
+    assert res.commanded.shape == (P, 2) and res.q.shape == (P, 7)
+    assert res.drawn.shape == (M, 2) and res.drawn_t.shape == (M,) and res.force_n.shape == (M,)
+    assert res.sim_q.shape == (K, 7) and res.sim_force_n.shape == (K,)
+    assert np.all(np.diff(res.drawn_t) >= 0) and np.all(np.diff(res.sim_t) > 0)
+    # ink starts at touch-down just before t = 0 and ends at lift-off just after the end
+    assert -0.9 < res.drawn_t[0] < 0.0 and 10.0 < res.drawn_t[-1] < 10.6
+    # the ink at t = 0 is at the first commanded sample
+    i0 = np.searchsorted(res.drawn_t, 0.0)
+    assert np.linalg.norm(res.drawn[i0] - res.commanded[0]) < 1e-3
+
+
+def test_drawing_is_repeatable_on_a_reused_robot(robot: DrawingRobot, circle_result) -> None:
+    again = robot.draw(circle(0.10, 8.0, 50.0), rate_hz=50.0)
+    np.testing.assert_array_equal(again.drawn, circle_result.drawn)
+    np.testing.assert_array_equal(again.sim_q, circle_result.sim_q)
+
+
+def test_commanded_samples_of_the_joint_path_reproduce_the_path(robot: DrawingRobot, eight_result) -> None:
+    np.testing.assert_allclose(robot.table_xy_of_q(eight_result.q), eight_result.commanded, atol=1e-6)
+
+
+def test_path_leaving_the_drawing_area_is_refused(robot: DrawingRobot) -> None:
+    path = figure_eight(0.20, 0.10, 10.0, 50.0) + [0.10, 0.0]
+    with pytest.raises(PathError, match=r"leaves the reachable drawing area: sample \d+ at x = 0\.1[0-9]+"):
+        robot.draw(path)
+    with pytest.raises(PathError, match="millimetres"):
+        robot.draw(figure_eight() * 1000.0)
+
+
+@pytest.mark.parametrize(
+    "path, rate, message",
+    [
+        (np.zeros((10, 3)), 50.0, r"\(P, 2\) array"),
+        (np.zeros((1, 2)), 50.0, "at least 2 samples"),
+        (np.array([[0.0, 0.0], [np.nan, 0.0]]), 50.0, "sample 1"),
+        (np.zeros((10, 2)), 0.0, "rate_hz"),
+    ],
+)
+def test_malformed_paths_are_refused(robot: DrawingRobot, path: np.ndarray, rate: float, message: str) -> None:
+    with pytest.raises(PathError, match=message):
+        robot.draw(path, rate_hz=rate)
+
+
+def test_a_path_too_fast_for_the_joints_is_refused(robot: DrawingRobot) -> None:
+    with pytest.raises(PathError, match=r"too fast .* joint\d would need [0-9.]+ rad/s"):
+        robot.draw(figure_eight(0.20, 0.10, 0.4, 50.0))
+
+
+def test_an_unstable_simulation_is_reported_not_returned() -> None:
+    r = DrawingRobot()
+    r._servo_gain[r.actuator_ids, 0] = 1e9
+    r._servo_bias[r.actuator_ids, 1] = -1e9
+    r.kp[:] = 1e9
+    r.set_control("servo")
+    with pytest.raises(UnstableSimulationError, match=r"at step \d+ \(t = -?[0-9.]+ s"):
+        r.draw(circle(0.10, 8.0, 50.0))
+
+
+def test_torques_beyond_the_limits_are_reported_and_can_be_fatal() -> None:
+    r = DrawingRobot()
+    r.kin.effort_limit = r.kin.effort_limit * 0.01  # pretend a much weaker arm
+    with pytest.warns(RuntimeWarning, match="exceeds the iiwa's limit"):
+        res = r.draw(circle(0.10, 8.0, 50.0))
+    assert res.torque_limit_exceeded and res.max_torque_ratio > 1.0 and res.notes
+    r.strict_torque = True
+    with pytest.raises(TorqueLimitError, match=r"joint\d torque"):
+        r.draw(circle(0.10, 8.0, 50.0))
+
+
+def test_save_writes_npz_and_json(eight_result, tmp_path: Path) -> None:
+    npz, js = eight_result.save(tmp_path / "run")
+    z = np.load(npz)
+    for key in ("commanded_t", "commanded", "drawn_t", "drawn", "force_n", "q"):
+        assert key in z.files
+    assert z["drawn"].shape[1] == 2 and len(z["drawn_t"]) == len(z["force_n"]) == len(z["drawn"])
+    meta = json.loads(js.read_text())
+    for key in ("contact_fraction", "drawn_rms_mm", "shape_rms_mm", "max_torque_ratio", "realtime_factor"):
+        assert isinstance(meta[key], float)
+    assert not list((tmp_path / "run").glob(".*tmp"))  # atomic writes leave no temp files
+
+
+def test_draw_cli_writes_outputs_and_refuses_bad_paths(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    from sim.draw import main
+
+    path = tmp_path / "circle.npy"
+    np.save(path, circle(0.10, 4.0, 50.0))
+    assert main([str(path), "--out", str(tmp_path / "out"), "--rate", "50"]) == 0
+    meta = json.loads((tmp_path / "out" / "drawing.json").read_text())
+    assert meta["contact_fraction"] >= 0.99
+    far = tmp_path / "far.npy"
+    np.save(far, circle(0.10, 4.0, 50.0, centre_xy=(0.3, 0.0)))
+    assert main([str(far), "--out", str(tmp_path / "far")]) == 2
+    assert "leaves the reachable drawing area" in capsys.readouterr().err
+    assert not (tmp_path / "far" / "drawing.npz").exists()
+
+
+# -- viewer support ---------------------------------------------------------------------------------
+def test_forward_kinematics_poses_every_shape_of_link_geometry(robot: DrawingRobot) -> None:
+    q = robot.q_centre
+    poses = robot.forward_kinematics(q)
+    shapes = robot.link_geometry()
+    assert {s.body for s in shapes} <= set(poses)
+    assert {f"iiwa/link{i}" for i in range(1, 8)} <= {s.body for s in shapes}
+    assert all(s.type in ("sphere", "capsule", "cylinder", "box", "ellipsoid") for s in shapes)
+    # the pen-tip site in the pen body, posed by forward_kinematics, is where Pinocchio puts the tip
+    pen_T_tip = np.eye(4)
+    pen_T_tip[:3, 3] = robot.model.site_pos[robot.tip_nominal_site]
+    world_T_tip = poses["iiwa/pen/pen"] @ pen_T_tip
+    np.testing.assert_allclose(world_T_tip[:3, 3], (robot.world_T_base @ robot.kin.base_T_tip(q))[:3, 3], atol=1e-9)
+
+
+def test_render_snapshot_writes_a_png_or_skips_clearly(robot: DrawingRobot, tmp_path: Path) -> None:
+    from sim.errors import RenderingUnavailableError
+    from sim.render import render_snapshot
+
+    try:
+        png = render_snapshot(robot, tmp_path / "scene.png", width=160, height=120)
+    except RenderingUnavailableError as exc:
+        pytest.skip(f"no OpenGL here: {exc}")
+    data = png.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 1000
+
+
+# -- simulated kinesthetic teaching ----------------------------------------------------------------
+@pytest.fixture(scope="module")
+def eight_teaching(robot: DrawingRobot):
+    return teach(robot, figure_eight(0.20, 0.10, 10.0, 50.0), 50.0, seed=0)
+
+
+def test_teaching_records_at_50_hz_on_the_hand_paths_clock(eight_teaching) -> None:
+    rec = eight_teaching
+    assert rec.t[0] == 0.0 and rec.y.shape == (len(rec.t), 2)
+    np.testing.assert_allclose(np.diff(rec.t), 0.02)
+    assert rec.t[-1] == pytest.approx(10.0)
+    assert rec.contact_fraction >= 0.99  # the person keeps the pen on the paper
+
+
+def test_teaching_stays_within_millimetres_of_the_hand_path_with_human_lag_and_noise(eight_teaching) -> None:
+    rec = eight_teaching
+    assert rec.max_distance_mm < 5.0
+    assert 0.03 < rec.lag_s < 0.3  # visibly behind the intent, as a hand is
+    assert 0.03 < rec.noise_rms_mm < 1.0  # tremor visible in the recording, not swamping it
+
+
+def test_teaching_is_seeded(robot: DrawingRobot, eight_teaching) -> None:
+    path = figure_eight(0.20, 0.10, 10.0, 50.0)
+    t, y = robot.teach(path, rate_hz=50.0, seed=0)
+    np.testing.assert_array_equal(y, eight_teaching.y)
+    _, y1 = robot.teach(path, rate_hz=50.0, seed=1)
+    assert np.abs(y1 - y).max() > 1e-4
+
+
+def test_noiseless_teaching_follows_the_hand_closely(robot: DrawingRobot) -> None:
+    hand = HandModel(lag_s=0.0, tremor_rms_m=0.0, drift_rms_m=0.0)
+    rec = teach(robot, circle(0.10, 6.0, 50.0), 50.0, seed=0, hand=hand)
+    assert rec.max_distance_mm < 1.5 and rec.noise_rms_mm < 0.1
+
+
+def test_partial_demonstration_must_start_and_end_on_the_drawn_path(robot: DrawingRobot) -> None:
+    drawn = figure_eight(0.20, 0.10, 10.0, 50.0)
+    seg = drawn[100:200].copy()
+    bump = np.sin(np.linspace(0.0, np.pi, len(seg)))[:, None] * [0.0, 0.01]
+    t, y = robot.teach_partial(seg + bump, drawn, rate_hz=50.0, seed=3)
+    assert t[0] == 0.0 and len(t) == len(seg) and y.shape == (len(seg), 2)
+    assert np.linalg.norm(y[0] - seg[0]) < 3e-3
+    with pytest.raises(PathError, match="must start and end on the drawn path"):
+        robot.teach_partial(seg + [0.0, 0.02], drawn, rate_hz=50.0)
+
+
+# -- structure ----------------------------------------------------------------------------------------
+def test_sim_never_imports_dmpplus_or_experiments() -> None:
+    pattern = re.compile(r"^\s*(from|import)\s+(dmpplus|experiments)\b", re.MULTILINE)
+    offenders = [p.name for p in SIM_DIR.glob("*.py") if pattern.search(p.read_text())]
+    assert offenders == []
+
+
+def test_bad_arguments_are_refused_with_what_was_expected(robot: DrawingRobot) -> None:
+    with pytest.raises(SimError, match="control must be one of"):
+        DrawingRobot(control="impedance")
+    with pytest.raises(SimError, match="q must be 7 finite joint angles"):
+        robot.forward_kinematics(np.zeros(6))
+    with pytest.raises(SimError, match=r"table_xyz must be a finite \(P, 3\) array"):
+        robot.solve_ik(np.zeros((4, 2)))
