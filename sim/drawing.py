@@ -76,20 +76,108 @@ def _check_state(robot: "DrawingRobot", k: int, t: float) -> None:
 
 
 def simulate_joint_trajectory(
-    robot: "DrawingRobot", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray
+    robot: "DrawingRobot",
+    t0: float,
+    q_d: np.ndarray,
+    qd_d: np.ndarray,
+    qdd_d: np.ndarray,
+    *,
+    use_rollout: bool = True,
 ) -> StepLog:
     """Track the joint trajectory (K, 7) sampled every ``robot.dt`` from ``t0``; record contacts.
 
     Servo mode: ``ctrl = q_d + (kv / kp) qdot_d`` (velocity feed-forward), gravity
-    compensation by MuJoCo's gravcomp routed through the actuators. Computed-torque
-    mode: ``tau = RNEA(q, qdot, qddot_d + Kp (q_d - q) + Kd (qdot_d - qdot))``.
+    compensation by MuJoCo's gravcomp routed through the actuators; open loop, so
+    it runs inside ``mujoco.rollout`` (C loop, sensors read back) unless
+    ``use_rollout`` is false. Computed-torque mode, stepped from Python:
+    ``tau = RNEA(q, qdot, qddot_d + Kp (q_d - q) + Kd (qdot_d - qdot))``,
+    ``Kp = omega^2``, ``Kd = 2 omega``.
+    Step k holds command k over [t0 + k dt, t0 + (k + 1) dt); every log entry k
+    (joint angles, torques, contacts) is the state at t0 + k dt.
     """
+    q_d, qd_d, qdd_d = (np.asarray(a, dtype=float) for a in (q_d, qd_d, qdd_d))
+    if q_d.ndim != 2 or q_d.shape[1] != N_JOINTS or q_d.shape != qd_d.shape or q_d.shape != qdd_d.shape:
+        raise SimError(f"q_d, qd_d, qdd_d must be (K, 7) arrays of one shape; got {q_d.shape}, {qd_d.shape}, {qdd_d.shape}")
+    if robot._mode == "servo" and use_rollout:
+        return _simulate_servo_rollout(robot, t0, q_d + (robot.kv / robot.kp) * qd_d)
+    return _simulate_stepwise(robot, t0, q_d, qd_d, qdd_d)
+
+
+def _simulate_servo_rollout(robot: "DrawingRobot", t0: float, ctrl: np.ndarray) -> StepLog:
+    from mujoco import rollout
+
+    m, d = robot.model, robot.data
+    K = len(ctrl)
+    spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    state0 = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, state0, spec)
+    wall0 = time.perf_counter()
+    state, sens = rollout.rollout(m, d, state0[None], ctrl[None])
+    wall = time.perf_counter() - wall0
+    state, sens = state[0], sens[0]
+    sim_t = t0 + np.arange(K) * robot.dt
+    a = robot.sensor_adr
+    sim_q = sens[:, a["q"]]
+    sim_qd = sens[:, a["qd"]]
+    _check_log(robot, sim_t, sim_q, sim_qd)
+    mujoco.mj_setState(m, d, state[-1], spec)
+    mujoco.mj_forward(m, d)
+    # total joint torque = servo force + gravity compensation; MuJoCo clamps the sum at the
+    # joints' actuatorfrcrange, so recompute it exactly where it saturated
+    sim_tau = sens[:, a["jtau"]].copy()
+    limit = m.jnt_actfrcrange[robot.joint_ids, 1]
+    sat = np.flatnonzero(np.any(np.abs(sim_tau) >= limit * (1.0 - 1e-9), axis=1))
+    for k in sat:
+        sim_tau[k] = sens[k, a["tau"]] + robot.kin.gravity(sim_q[k])
+    found = sens[:, a["ink_found"]] > 0.5
+    force = np.where(found, sens[:, a["ink_force"]], 0.0)
+    hit = found & (force > 0.0)
+    return StepLog(
+        sim_t=sim_t,
+        sim_q=sim_q,
+        sim_tau=sim_tau,
+        sim_force_n=force,
+        contact_t=sim_t[hit],
+        contact_world=sens[hit][:, a["ink_pos"]],
+        contact_force_n=force[hit],
+        wall_s=wall,
+    )
+
+
+def _check_log(robot: "DrawingRobot", sim_t: np.ndarray, sim_q: np.ndarray, sim_qd: np.ndarray) -> None:
+    """Raise ``UnstableSimulationError`` at the first logged step with NaN, a runaway speed or a reset."""
+    lim = RUNAWAY_SPEED_FACTOR * robot.kin.velocity_limit
+    bad_nan = ~(np.all(np.isfinite(sim_q), axis=1) & np.all(np.isfinite(sim_qd), axis=1))
+    bad_speed = np.any(np.abs(np.nan_to_num(sim_qd)) > lim, axis=1)
+    jump = np.zeros(len(sim_q), dtype=bool)
+    jump[1:] = np.any(np.abs(np.diff(np.nan_to_num(sim_q), axis=0)) > lim * robot.dt, axis=1)
+    bad = bad_nan | bad_speed | jump
+    if robot.data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number and not bad.any():
+        bad[-1] = True
+    if bad.any():
+        k = int(np.argmax(bad))
+        if bad_nan[k]:
+            what = "NaN in the joint state"
+        elif bad_speed[k]:
+            j = int(np.argmax(np.abs(sim_qd[k]) / lim))
+            what = f"joint{j + 1} moves at {sim_qd[k, j]:.2f} rad/s, expected |qdot| <= {lim[j]:.2f} rad/s"
+        else:
+            what = "the state jumped (MuJoCo reset it after bad accelerations)"
+        raise UnstableSimulationError(
+            f"simulation went unstable at step {k} (t = {sim_t[k]:.3f} s on the path clock): {what}; "
+            "expected finite joint angles moving within the iiwa's speed limits"
+        )
+
+
+def _simulate_stepwise(
+    robot: "DrawingRobot", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray
+) -> StepLog:
     m, d = robot.model, robot.data
     K = len(q_d)
     sim_q = np.empty((K, N_JOINTS))
     sim_tau = np.empty((K, N_JOINTS))
     sim_force = np.zeros(K)
-    c_t: list[float] = []
+    c_k: list[int] = []
     c_pos: list[np.ndarray] = []
     c_f: list[float] = []
     f6 = np.zeros(6)
@@ -106,14 +194,14 @@ def simulate_joint_trajectory(
     act_force, gravcomp = d.actuator_force, d.qfrc_gravcomp
     wall0 = time.perf_counter()
     for k in range(K):
+        sim_q[k] = qpos[:N_JOINTS]
         if servo:
             ctrl[:N_JOINTS] = ctrl_path[k]
         else:
             q, v = qpos[:N_JOINTS], qvel[:N_JOINTS]
             a_ref = qdd_d[k] + kp * (q_d[k] - q) + kd * (qd_d[k] - v)
             ctrl[:N_JOINTS] = pin.rnea(model_p, data_p, q, v, a_ref)
-        mujoco.mj_step(m, d)
-        sim_q[k] = qpos[:N_JOINTS]
+        mujoco.mj_step(m, d)  # forward at t_k (forces, contacts), then integrate to t_k+1
         sim_tau[k] = act_force[:N_JOINTS] + gravcomp[:N_JOINTS] if servo else ctrl[:N_JOINTS]
         if d.ncon:
             con = d.contact
@@ -122,7 +210,7 @@ def simulate_joint_trajectory(
                 if (g1 == tip and g2 == top) or (g1 == top and g2 == tip):
                     mujoco.mj_contactForce(m, d, i, f6)
                     if f6[0] > 0.0:
-                        c_t.append(t0 + (k + 1) * dt)
+                        c_k.append(k)
                         c_pos.append(con.pos[i].copy())
                         c_f.append(f6[0])
                         sim_force[k] += f6[0]
@@ -130,11 +218,11 @@ def simulate_joint_trajectory(
             _check_state(robot, k, t0 + (k + 1) * dt)
     wall = time.perf_counter() - wall0
     return StepLog(
-        sim_t=t0 + (np.arange(K) + 1) * dt,
+        sim_t=t0 + np.arange(K) * dt,
         sim_q=sim_q,
         sim_tau=sim_tau,
         sim_force_n=sim_force,
-        contact_t=np.asarray(c_t),
+        contact_t=t0 + np.asarray(c_k, dtype=float) * dt,
         contact_world=np.asarray(c_pos).reshape(-1, 3),
         contact_force_n=np.asarray(c_f),
         wall_s=wall,
@@ -236,7 +324,7 @@ def draw(robot: "DrawingRobot", path_xy: np.ndarray, rate_hz: float = 50.0) -> D
             f"expected <= {robot.kin.velocity_limit[j]:.2f} rad/s. Slow the path down (lower speed or higher duration)."
         )
     robot.reset(q_plan[0])
-    log = simulate_joint_trajectory(robot, float(t_cmd[0]), q_d, qd_d, qdd_d)
+    log = simulate_joint_trajectory(robot, float(t_cmd[0]), q_d, qd_d, qdd_d, use_rollout=robot.use_rollout)
 
     # ink: contact points in the table frame
     T = robot.table_T_world

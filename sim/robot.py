@@ -147,6 +147,21 @@ class DrawingRobot:
         self.tip_site = _id(mujoco.mjtObj.mjOBJ_SITE, n.tip_site)
         self.tip_nominal_site = _id(mujoco.mjtObj.mjOBJ_SITE, n.tip_nominal_site)
 
+        # sensor addresses in sensordata (see scene.build_scene)
+        def _sens(name: str) -> int:
+            return int(m.sensor_adr[_id(mujoco.mjtObj.mjOBJ_SENSOR, name)])
+
+        ink = _sens("ink")  # data = found (1), force in the contact frame (3, normal first), pos (3)
+        self.sensor_adr = {
+            "q": np.array([_sens(f"q{i}") for i in range(1, 8)]),
+            "qd": np.array([_sens(f"qd{i}") for i in range(1, 8)]),
+            "tau": np.array([_sens(f"tau{i}") for i in range(1, 8)]),
+            "jtau": np.array([_sens(f"jtau{i}") for i in range(1, 8)]),
+            "ink_found": ink,
+            "ink_force": ink + 1,
+            "ink_pos": np.arange(ink + 4, ink + 7),
+        }
+
         # servo parameters as written in the MJCF, kept to switch modes back and forth
         self._servo_gain = m.actuator_gainprm.copy()
         self._servo_bias = m.actuator_biasprm.copy()
@@ -241,6 +256,9 @@ class DrawingRobot:
         else:
             raise SimError(f"control must be one of {CONTROL_MODES + ('compliant',)}; got {control!r}")
         self._mode = control
+
+    #: servo drawings run open loop inside ``mujoco.rollout`` (False: the same steps from Python)
+    use_rollout = True
 
     #: joint damping of the gravity-compensated arm during teaching (N m s/rad)
     teach_joint_damping = 2.0

@@ -135,6 +135,16 @@ def build_scene(layout: SceneLayout | None = None) -> mjcf.RootElement:
     table_site = arena.worldbody.add("site", name="table_mount", pos=(cx, cy, 0.0), size=(0.01,), group=5)
     table_site.attach(table)
 
+    # sensors read back after mujoco.rollout: joint encoders, servo forces, the ink contact
+    for i in range(1, 8):
+        joint = robot.find("joint", f"joint{i}")
+        arena.sensor.add("jointpos", name=f"q{i}", joint=joint)
+        arena.sensor.add("jointvel", name=f"qd{i}", joint=joint)
+        arena.sensor.add("actuatorfrc", name=f"tau{i}", actuator=robot.find("actuator", f"act{i}"))
+        arena.sensor.add("jointactuatorfrc", name=f"jtau{i}", joint=joint)
+    arena.sensor.add("contact", name="ink", geom1=pen.find("geom", "tip"), geom2=table.find("geom", "top"),
+                     num=1, data="found force pos", reduce="mindist")
+
     # an overview camera looking at the drawing area from the front left
     target = np.array([cx, cy, TABLE_SURFACE_Z_M])
     eye = target + np.array([0.9, -1.1, 0.75])

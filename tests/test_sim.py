@@ -167,6 +167,16 @@ def test_drawing_is_repeatable_on_a_reused_robot(robot: DrawingRobot, circle_res
     np.testing.assert_array_equal(again.sim_q, circle_result.sim_q)
 
 
+def test_rollout_and_python_stepping_draw_the_same_ink(robot: DrawingRobot, circle_result) -> None:
+    r = DrawingRobot()
+    r.use_rollout = False
+    stepped = r.draw(circle(0.10, 8.0, 50.0), rate_hz=50.0)
+    np.testing.assert_allclose(stepped.drawn, circle_result.drawn, atol=1e-12)
+    np.testing.assert_allclose(stepped.force_n, circle_result.force_n, atol=1e-9)
+    np.testing.assert_allclose(stepped.sim_tau, circle_result.sim_tau, atol=1e-8)
+    np.testing.assert_array_equal(stepped.drawn_t, circle_result.drawn_t)
+
+
 def test_commanded_samples_of_the_joint_path_reproduce_the_path(robot: DrawingRobot, eight_result) -> None:
     np.testing.assert_allclose(robot.table_xy_of_q(eight_result.q), eight_result.commanded, atol=1e-6)
 
