@@ -17,6 +17,11 @@ in a child process of its own, so that its peak memory is its own):
   (median of 3 runs in the child, the first one cold) and peak memory (``ru_maxrss`` of the child, and a second ``tracemalloc`` pass
   for the peak of traced allocations).
 
+Timings are wall-clock on a shared machine: check the recorded load average.
+The global fit (streaming QR in LAPACK) is sensitive to OpenBLAS threading
+on 2 cores; ``OPENBLAS_NUM_THREADS=1 python -m experiments.bench ...`` gives
+steadier (and for it faster) numbers. The variable is recorded in bench.json.
+
 Outputs: a printed table, ``DIR/bench.json`` (written atomically) and
 ``DIR/bench.md``. Peers are optional (``pip install -e .[bench]``); a missing
 peer is reported as skipped. See ``experiments/peers.py`` for the parameters
@@ -433,7 +438,9 @@ def render_markdown(report: dict) -> str:
         f"Created {report['created']} on {report['environment']['platform']} "
         f"(Python {report['environment']['python']}, numpy {report['environment']['numpy']}, "
         f"{report['environment']['cpu_count']} CPUs). Mode: {'quick' if cfg['quick'] else 'full'}, "
-        f"repeats = {cfg['repeats']} (medians after one warm-up).",
+        f"repeats = {cfg['repeats']} (medians after one warm-up). Load average at start/end: "
+        f"{report['environment'].get('loadavg_at_start')} / {report['environment'].get('loadavg_at_end')}; "
+        f"OPENBLAS_NUM_THREADS={report['environment']['env'].get('OPENBLAS_NUM_THREADS')}.",
         "",
         f"Data: minimum jerk 0 -> 1, P = {cfg['n_samples']} samples over {cfg['duration_s']} s.",
         "",
