@@ -99,8 +99,28 @@ def simulate_joint_trajectory(
     if q_d.ndim != 2 or q_d.shape[1] != N_JOINTS or q_d.shape != qd_d.shape or q_d.shape != qdd_d.shape:
         raise SimError(f"q_d, qd_d, qdd_d must be (K, 7) arrays of one shape; got {q_d.shape}, {qd_d.shape}, {qdd_d.shape}")
     if robot._mode == "servo" and use_rollout:
-        return _simulate_servo_rollout(robot, t0, q_d + (robot.kv / robot.kp) * qd_d)
+        return _simulate_servo_rollout(robot, t0, servo_ctrl(robot, q_d, qd_d, qdd_d))
     return _simulate_stepwise(robot, t0, q_d, qd_d, qdd_d)
+
+
+def servo_ctrl(robot: "DrawingRobot", q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray) -> np.ndarray:
+    """Position-servo set points (K, 7) for the desired joint trajectory.
+
+    The servo applies ``kp (ctrl - q) - kv qdot``; with ``ctrl = q_d + (kv / kp) qdot_d``
+    that is ``kp (q_d - q) + kv (qdot_d - qdot)``: velocity feed-forward. With
+    ``robot.servo_feedforward == "inverse_dynamics"`` the set point also carries
+    the torque ``M(q_d) qddot_d + C(q_d, qdot_d) qdot_d`` (RNEA minus gravity,
+    which gravcomp supplies), divided by kp.
+    """
+    ctrl = q_d + (robot.kv / robot.kp) * qd_d
+    if robot.servo_feedforward == "inverse_dynamics":
+        K = len(q_d)
+        idx = np.unique(np.r_[np.arange(0, K, 5), K - 1])  # smooth: every 10 ms is plenty
+        kin = robot.kin
+        tau = np.array([kin.inverse_dynamics(q_d[k], qd_d[k], qdd_d[k]) - kin.gravity(q_d[k]) for k in idx])
+        steps = np.arange(K)
+        ctrl += np.column_stack([np.interp(steps, idx, tau[:, j]) for j in range(N_JOINTS)]) / robot.kp
+    return ctrl
 
 
 def _simulate_servo_rollout(robot: "DrawingRobot", t0: float, ctrl: np.ndarray) -> StepLog:
@@ -186,7 +206,7 @@ def _simulate_stepwise(
     ctrl = d.ctrl
     servo = robot._mode == "servo"
     if servo:
-        ctrl_path = q_d + (robot.kv / robot.kp) * qd_d
+        ctrl_path = servo_ctrl(robot, q_d, qd_d, qdd_d)
     else:
         kp, kd = robot.ct_omega**2, 2.0 * robot.ct_omega
         model_p, data_p = robot.kin.model, robot.kin.data

@@ -29,6 +29,7 @@ from .trajectory import PenPlan
 __all__ = ["DrawingRobot", "CONTROL_MODES", "GeomShape"]
 
 CONTROL_MODES = ("servo", "computed_torque")
+SERVO_FEEDFORWARDS = ("velocity", "inverse_dynamics")
 
 #: rectangle of the drawing frame that the pen can reach comfortably (half extents, m)
 DRAWING_AREA_HALF_M = (0.14, 0.20)
@@ -89,6 +90,11 @@ class DrawingRobot:
         Scene placement, pen approach/retreat plan and IK meta-parameters.
     seed:
         Seed of the default random generator (used by ``teach`` when no seed is given).
+    ct_natural_freq_rad_s:
+        Natural frequency omega of the computed-torque error dynamics (Kp = omega^2, Kd = 2 omega).
+    servo_feedforward:
+        ``"velocity"`` (default: ``ctrl = q_d + (kv / kp) qdot_d``) or ``"inverse_dynamics"``
+        (also the RNEA inertial torque of the desired motion, divided by kp).
     strict_torque:
         Raise ``TorqueLimitError`` when a torque exceeds the iiwa's limit, instead of
         reporting it in the result.
@@ -104,9 +110,13 @@ class DrawingRobot:
         seed: int = 0,
         strict_torque: bool = False,
         ct_natural_freq_rad_s: float = 150.0,
+        servo_feedforward: str = "velocity",
     ) -> None:
         if control not in CONTROL_MODES:
             raise SimError(f"control must be one of {CONTROL_MODES}; got {control!r}")
+        if servo_feedforward not in SERVO_FEEDFORWARDS:
+            raise SimError(f"servo_feedforward must be one of {SERVO_FEEDFORWARDS}; got {servo_feedforward!r}")
+        self.servo_feedforward = servo_feedforward
         if not (np.isfinite(ct_natural_freq_rad_s) and 1.0 <= ct_natural_freq_rad_s <= 200.0):
             raise SimError(f"ct_natural_freq_rad_s must be in [1, 200] rad/s; got {ct_natural_freq_rad_s}")
         self.control = control

@@ -113,6 +113,14 @@ def test_ik_refuses_an_unreachable_target_naming_the_sample_and_residual(robot: 
     assert "out of reach" in str(info.value)
 
 
+def test_ik_refuses_a_singular_configuration_naming_the_sample() -> None:
+    from sim.ik import IKOptions
+
+    strict = DrawingRobot(ik_options=IKOptions(min_singular_value=10.0))  # every pose counts as singular
+    with pytest.raises(IKError, match=r"sample 0 .*singular configuration: smallest singular value [0-9.e+-]+"):
+        strict.solve_ik(np.zeros((2, 3)))
+
+
 def test_ik_null_space_posture_does_not_move_the_pen(robot: DrawingRobot) -> None:
     from sim.ik import IKOptions, solve_pose
 
@@ -144,6 +152,12 @@ def test_computed_torque_drawing_meets_the_ink_targets(which: str, ct_robot: Dra
     assert res.shape_rms_mm <= 0.5
     assert res.drawn_rms_mm <= 1.0
     assert res.max_torque_ratio <= 1.0
+
+
+def test_inverse_dynamics_feedforward_draws_at_least_as_well() -> None:
+    r = DrawingRobot(servo_feedforward="inverse_dynamics")
+    res = r.draw(figure_eight(0.20, 0.10, 10.0, 50.0))
+    assert res.contact_fraction >= 0.99 and res.shape_rms_mm <= 0.5 and res.drawn_rms_mm <= 1.0
 
 
 def test_drawing_result_is_on_the_path_clock_with_consistent_shapes(eight_result) -> None:

@@ -1,0 +1,82 @@
+"""Benchmark (measures, does not assert): drawing and teaching speed, IK accuracy and cost.
+
+    python -m sim.bench [--out out/bench.json] [--repeat 3]
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import argparse
+import json
+import platform
+import sys
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from ._io import write_json_atomic
+from .paths import circle, figure_eight
+
+__all__ = ["run_benchmark", "main"]
+
+
+def run_benchmark(repeat: int = 3) -> dict:
+    """Best-of-``repeat`` timings of the Done-when workloads, with their quality numbers."""
+    from .robot import DrawingRobot
+    from .teaching import teach
+
+    out: dict = {"machine": platform.platform(), "cpus": os.cpu_count()}
+    t0 = time.perf_counter()
+    robots = {mode: DrawingRobot(control=mode) for mode in ("servo", "computed_torque")}
+    out["build_s"] = (time.perf_counter() - t0) / 2
+    paths = {"circle_10cm_8s": circle(0.10, 8.0, 50.0), "eight_20x10cm_10s": figure_eight(0.20, 0.10, 10.0, 50.0)}
+    for mode, robot in robots.items():
+        for name, path in paths.items():
+            runs = [robot.draw(path, 50.0) for _ in range(repeat)]
+            best = max(runs, key=lambda r: r.realtime_factor)
+            out[f"draw_{mode}_{name}"] = {
+                k: best.metrics()[k]
+                for k in ("contact_fraction", "drawn_rms_mm", "shape_rms_mm", "max_torque_ratio",
+                          "realtime_factor", "wall_time_s", "mean_force_n")
+            }
+            out[f"draw_{mode}_{name}"]["sim_duration_s"] = float(len(best.sim_t) * robot.dt)
+    robot = robots["servo"]
+    xy = paths["eight_20x10cm_10s"]
+    xyz = np.column_stack([xy, np.full(len(xy), -robot.pen_plan.press_depth_m)])
+    t0 = time.perf_counter()
+    for _ in range(repeat):
+        q = robot.solve_ik(xyz)
+    ik_us = (time.perf_counter() - t0) / (repeat * len(xyz)) * 1e6
+    targets = robot.base_T_tip_target(xyz)
+    pos_err = [np.linalg.norm(robot.kin.base_T_tip(qi)[:3, 3] - T[:3, 3]) for qi, T in zip(q, targets)]
+    rot_err = [np.linalg.norm(pin.log3(robot.kin.base_T_tip(qi)[:3, :3].T @ T[:3, :3])) for qi, T in zip(q, targets)]
+    out["ik_eight"] = {"max_position_error_m": float(max(pos_err)), "max_rotation_error_rad": float(max(rot_err)),
+                       "us_per_sample": ik_us}
+    recs = [teach(robot, xy, 50.0, seed=0) for _ in range(repeat)]
+    best = min(recs, key=lambda r: r.wall_time_s)
+    out["teach_eight_10s"] = best.metrics()
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: print the benchmark as JSON (and write it with ``--out``)."""
+    ap = argparse.ArgumentParser(prog="python -m sim.bench", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", default=None, help="optional JSON output path (e.g. out/bench.json)")
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args(argv)
+    if args.repeat < 1:
+        print("error: --repeat must be >= 1", file=sys.stderr)
+        return 2
+    res = run_benchmark(args.repeat)
+    print(json.dumps(res, indent=2))
+    if args.out:
+        write_json_atomic(args.out, res)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
