@@ -117,7 +117,7 @@ def test_ik_refuses_a_singular_configuration_naming_the_sample() -> None:
     from sim.ik import IKOptions
 
     strict = DrawingRobot(ik_options=IKOptions(min_singular_value=10.0))  # every pose counts as singular
-    with pytest.raises(IKError, match=r"sample 0 .*singular configuration: smallest singular value [0-9.e+-]+"):
+    with pytest.raises(IKError, match=r"sample 0 .*singular configuration: smallest singular value of the tip Jacobian [0-9.e+-]+"):
         strict.solve_ik(np.zeros((2, 3)))
 
 
