@@ -425,6 +425,17 @@ class DMPPlus(_MovementPrimitive):
 
         return update(self, t_seg, y_seg, **options)
 
+    def align(self, t_seg, y_seg, *, align_tol=None) -> np.ndarray:
+        """Times on the movement's clock for a segment recorded on its own clock (as ``update(clock="own")``)."""
+        from .update import align_to_movement
+
+        s = self._require_fitted("align")
+        t_seg = v.time_vector(t_seg, "t_seg", min_samples=2)
+        y_seg, _ = v.samples(y_seg, t_seg.shape[0], "y_seg")
+        if y_seg.shape[1] != s["weights"].shape[1]:
+            raise DMPError(f"y_seg must have {s['weights'].shape[1]} dimension(s); got {y_seg.shape[1]}")
+        return align_to_movement(t_seg, y_seg, self.training_times, self._training_reproduction(), align_tol)
+
     @property
     def theta(self) -> np.ndarray:
         """Truncation radii of eq. (12), ``(N,)``."""

@@ -7,16 +7,22 @@ How an update proceeds (``model.update(t_seg, y_seg)``):
 1. **Clock.** With ``clock="movement"`` (default) ``t_seg`` is on the learned movement's clock and
    must lie inside its time span. With ``clock="own"`` the segment was recorded on its own clock
    (any start, any duration): its first and last points are matched to the nearest points of the
-   current reproduction (the last one searched after the first), and its time is mapped linearly
-   onto the interval between them. Ends farther than ``align_tol`` from the reproduction are refused.
+   current reproduction (the last one searched after the first; where the path crosses itself, the
+   sample whose direction of travel agrees with the segment's wins), and its time is mapped
+   linearly onto the interval between them. Ends farther than ``align_tol`` (default 5 % of the
+   path's bounding-box diagonal) from the reproduction are refused. :meth:`DMPPlus.align` returns
+   that mapping, e.g. to build the modified demonstration that a batch re-fit would see.
 2. **Splice** (Algorithm 1, lines 5-6). The segment is interpolated onto the training grid inside
    ``[l, m]`` and replaces the current reproduction there. The targets of eq. (7) use second
    differences, so a bare splice puts spikes into them where the segment's velocity or position
    does not meet the old path. By default the joins are **blended**: over the first and last
-   ``blend`` fraction of the segment (10 %) the signal passes from the old reproduction to the
-   segment with the quintic smoothstep ``10 s^3 - 15 s^4 + 6 s^5``, which keeps position, velocity
-   and acceleration continuous. This changes the segment inside those two short windows only
-   (``blend=0`` gives the paper's bare splice). A segment that reaches the end of the movement
+   ``blend`` fraction of the segment (default 2 %) the signal passes from the old reproduction to
+   the segment with the quintic smoothstep ``10 s^3 - 15 s^4 + 6 s^5``, which keeps position,
+   velocity and acceleration continuous. This changes the segment inside those two short windows
+   only (``blend=0`` gives the paper's bare splice). Keep the blend short: inside it the target
+   is a mix of the old path and the new one, so a long blend departs from the demonstration
+   wherever the two differ in timing (on the figure-eight experiment: MSE 3.3e-7 m^2 at 2 %,
+   5.2e-7 at 0, 2.3e-6 at 10 %, against 5.2e-7 for a batch re-fit). A segment that reaches the end of the movement
    moves the goal to its last point; one that starts at the beginning moves the start.
 3. **Kernel range** (lines 1-4). The kernels whose truncated windows ``|x - c_i| <= theta_i``
    intersect the segment's phase interval ``[x(m), x(l)]`` are ``i_min..i_max``; the samples they
@@ -51,15 +57,40 @@ METHODS = ("lsq", "paper")
 CLOCKS = ("movement", "own")
 
 
-def _align_own_clock(t_seg, y_seg, grid, repro, align_tol):
-    """Map a segment on its own clock onto the movement's clock by nearest points (step 1)."""
-    d_first = np.linalg.norm(repro - y_seg[0], axis=1)
-    k_l = int(np.argmin(d_first[:-1]))
-    d_last = np.linalg.norm(repro[k_l + 1 :] - y_seg[-1], axis=1)
-    k_m = k_l + 1 + int(np.argmin(d_last))
+def _nearest_on_path(repro, point, direction, candidates_from: int, tol: float) -> int:
+    """Index of the reproduction's sample nearest to ``point``, from ``candidates_from`` on.
+
+    Where the path crosses itself several samples lie within ``tol``; among those, the nearest
+    whose direction of travel agrees with ``direction`` (cosine > 0.5) wins.
+    """
+    dist = np.linalg.norm(repro[candidates_from:] - point, axis=1)
+    k = int(np.argmin(dist))
+    near = np.flatnonzero(dist <= tol)
+    if near.size > 1 and np.linalg.norm(direction) > 0:
+        vel = np.gradient(repro, axis=0)[candidates_from:][near]
+        cos = vel @ direction / (np.linalg.norm(vel, axis=1) * np.linalg.norm(direction) + 1e-300)
+        agree = near[cos > 0.5]
+        if agree.size:
+            k = int(agree[np.argmin(dist[agree])])
+    return candidates_from + k
+
+
+def align_to_movement(t_seg, y_seg, grid, repro, align_tol=None):
+    """Map a segment recorded on its own clock onto the movement's clock (step 1).
+
+    Its first point is matched to the nearest sample of the current reproduction ``repro`` (on
+    ``grid``), its last point to the nearest sample after that; near a self-crossing, the sample
+    whose direction of travel agrees with the segment's wins. The segment's time is mapped
+    linearly onto the interval between the two samples. Returns the mapped times.
+    """
     if align_tol is None:
         align_tol = 0.05 * float(np.linalg.norm(np.ptp(repro, axis=0)) or 1.0)
-    for which, k, dist in (("first", k_l, d_first[k_l]), ("last", k_m, d_last[k_m - k_l - 1])):
+    n = y_seg.shape[0]
+    j = max(1, n // 20)
+    k_l = _nearest_on_path(repro[:-1], y_seg[0], y_seg[min(j, n - 1)] - y_seg[0], 0, align_tol)
+    k_m = _nearest_on_path(repro, y_seg[-1], y_seg[-1] - y_seg[max(0, n - 1 - j)], k_l + 1, align_tol)
+    for which, k, point in (("first", k_l, y_seg[0]), ("last", k_m, y_seg[-1])):
+        dist = float(np.linalg.norm(repro[k] - point))
         if dist > align_tol:
             raise DMPError(
                 f"the segment's {which} point is {dist:.4g} from the nearest point of the learned path "
@@ -130,7 +161,7 @@ def update(
     *,
     clock: str = "movement",
     method: str = "lsq",
-    blend: float = 0.1,
+    blend: float = 0.02,
     phi: float | None = None,
     max_kernels: int | None = None,
     align_tol: float | None = None,
@@ -158,7 +189,7 @@ def update(
     grid = s["t0"] + np.arange(n_samples) * dt
     repro = model._training_reproduction()
     if clock == "own":
-        t_seg = _align_own_clock(t_seg, y_seg, grid, repro, align_tol)
+        t_seg = align_to_movement(t_seg, y_seg, grid, repro, align_tol)
     tol = 1e-9 * max(1.0, abs(grid[-1]))
     if t_seg[0] < grid[0] - tol or t_seg[-1] > grid[-1] + tol:
         raise DMPError(

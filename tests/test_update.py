@@ -48,11 +48,12 @@ def test_untouched_kernels_keep_their_parameters(eight, method):
         assert np.array_equal(getattr(model, name), before[name])
 
 
-def test_update_is_as_accurate_as_batch_dmpplus_and_beats_dmp(eight):
+@pytest.mark.parametrize("t_l, t_m", [(1.0, 3.0), (4.0, 5.0), (2.0, 7.0)])
+def test_update_is_as_accurate_as_batch_dmpplus_and_beats_dmp(eight, t_l, t_m):
     t, y = eight
     model = DMPPlus(30).fit(t, y)
-    y_mod = modified(t, y, 3.0, 5.5)
-    k = (t >= 3.0) & (t <= 5.5)
+    y_mod = modified(t, y, t_l, t_m)
+    k = (t >= t_l) & (t <= t_m)
     upd = mse(y_mod, model.update(t[k], y_mod[k]).rollout())
     batch = mse(y_mod, DMPPlus(30).fit(t, y_mod).rollout())
     dmp = mse(y_mod, DMP(30).fit(t, y_mod).rollout())
@@ -115,6 +116,19 @@ def test_own_clock_segment_is_aligned_by_nearest_points(eight):
     b = model.update(t[k], y_mod[k])
     assert np.array_equal(a.updated_kernels, b.updated_kernels)
     assert mse(y_mod, a.rollout()) < 2.0 * mse(y_mod, b.rollout()) + 1e-9
+
+
+def test_own_clock_alignment_picks_the_right_pass_at_a_self_crossing():
+    """The eight's crossing is passed twice; the direction of travel tells the passes apart."""
+    t = np.linspace(0.0, 10.0, 501)
+    u = minimum_jerk(t)
+    s = 0.75 + u  # start at the left end: the crossing is passed at u = 0.25 (rightwards) and 0.75
+    y = np.column_stack([0.1 * np.sin(2 * np.pi * s), 0.05 * np.sin(4 * np.pi * s)])
+    model = DMPPlus(30).fit(t, y)
+    k = (u >= 0.25) & (u <= 0.75)  # the right lobe, from crossing to crossing
+    t_mov = model.align(np.linspace(0.0, 3.0, k.sum()), 0.6 * y[k])
+    assert t_mov[0] == pytest.approx(t[k][0], abs=0.05)
+    assert t_mov[-1] == pytest.approx(t[k][-1], abs=0.05)
 
 
 def test_more_kernels_are_placed_until_phi_holds():

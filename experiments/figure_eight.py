@@ -1,0 +1,407 @@
+"""The paper's robot experiment on the simulated iiwa: learning -> adaptation -> production (Figs. 1, 2, 4, 5).
+
+``python -m experiments.figure_eight --out DIR`` (headless, deterministic for a given ``--seed``):
+
+1. **Learning.** A person demonstrates a one-stroke figure eight (20 x 10 cm, 10 s) on the
+   gravity-compensated arm (simulated kinesthetic teaching, recorded from the joint encoders at
+   50 Hz). DMP+ learns it with the smallest N that meets eq. (10) for ``phi``; DMP gets the same N.
+2. **Adaptation.** The person redraws only the right lobe at 60 % of its size (a partial
+   demonstration on its own clock, starting and ending on the learned path). DMP+ is updated by
+   Algorithm 1 (:meth:`dmpplus.DMPPlus.update`, aligned by nearest points). For comparison, DMP+
+   and DMP are re-learned in batch on the whole adapted demonstration (the original with the
+   segment replaced) at the same N.
+3. **Production.** Each model (``dmpplus_update``, ``dmpplus_batch``, ``dmp_batch``) is reproduced,
+   mapped through Pinocchio IK and drawn by the simulated arm with the pen on the table.
+
+Errors are measured against the adapted demonstration, sample by sample on the movement's own
+clock (eq. (10) applied to the 2-D position: the squared Euclidean distance averaged over
+samples, so ``rms_mm = 1000 * sqrt(mse_m2)``). The drawn errors use the ink: the pen-tip/table
+contact points, interpolated at the demonstration's sample times.
+
+Outputs in DIR: ``metrics.json``, ``paths.npz``, ``figure_eight.rrd`` (Rerun), ``fig4_demonstrations.png``,
+``fig5_reproductions.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+
+from dmpplus import DMP, DMPPlus, select_n_kernels  # noqa: E402
+from dmpplus.trajectories import minimum_jerk_profile  # noqa: E402
+
+from ._common import ExperimentError, markdown_table, prepare_out_dir, save_figure, write_json, write_npz  # noqa: E402
+
+METHODS = ("dmpplus_update", "dmpplus_batch", "dmp_batch")
+
+
+@dataclass(frozen=True)
+class Config:
+    """Everything that defines a run; stored in ``metrics.json``."""
+
+    duration_s: float = 10.0
+    rate_hz: float = 50.0
+    width_m: float = 0.20
+    height_m: float = 0.10
+    lobe_scale: float = 0.6
+    #: eq. (10) threshold on dmpplus.mse (m^2, averaged over x and y): 2.5e-8 m^2 is 0.22 mm RMS distance.
+    phi_m2: float = 2.5e-8
+    n_max: int = 80
+    #: the partial demonstration is drawn this much slower than the lobe was first drawn
+    partial_slowdown: float = 1.25
+    seed: int = 0
+    #: computed torque (Pinocchio RNEA) tracks the pen path to ~0.12 mm; the servo mode to ~0.57 mm
+    control: str = "computed_torque"
+    frame_rate_hz: float = 25.0
+    record: bool = True
+
+
+# ---------------------------------------------------------------- the person's intended paths
+def _eight(u: np.ndarray, width: float, height: float) -> np.ndarray:
+    """The eight at path progress ``u`` in [0, 1]: starts at the left end, right lobe for u in [0.25, 0.75]."""
+    s = 0.75 + u
+    return np.column_stack([0.5 * width * np.sin(2 * np.pi * s), 0.5 * height * np.sin(4 * np.pi * s)])
+
+
+def _lobe_scale(u: np.ndarray, scale: float) -> np.ndarray:
+    """1 outside the right lobe, ``scale`` inside, with smooth transitions around the crossing point."""
+    up = minimum_jerk_profile(np.clip((u - 0.2) / 0.1, 0.0, 1.0))
+    down = minimum_jerk_profile(np.clip((0.8 - u) / 0.1, 0.0, 1.0))
+    return 1.0 - (1.0 - scale) * up * down
+
+
+def intended_demonstration(cfg: Config) -> tuple[np.ndarray, np.ndarray]:
+    """The person's intended figure eight at ``rate_hz``: progress follows minimum jerk (starts and ends at rest)."""
+    t = np.arange(int(round(cfg.duration_s * cfg.rate_hz)) + 1) / cfg.rate_hz
+    u = minimum_jerk_profile(t / cfg.duration_s)
+    return t, _eight(u, cfg.width_m, cfg.height_m)
+
+
+def intended_partial(cfg: Config) -> tuple[np.ndarray, np.ndarray]:
+    """The person's intended partial demonstration: progress 0.2..0.8 with the right lobe scaled, on its own clock."""
+    # times of the original demonstration at which the progress is 0.2 and 0.8
+    tt = np.linspace(0.0, 1.0, 100001)
+    prog = minimum_jerk_profile(tt)
+    t_a, t_b = np.interp([0.2, 0.8], prog, tt) * cfg.duration_s
+    n = int(round((t_b - t_a) * cfg.partial_slowdown * cfg.rate_hz)) + 1
+    t_own = np.arange(n) / cfg.rate_hz
+    u = minimum_jerk_profile(t_a / cfg.duration_s + (t_own / t_own[-1]) * (t_b - t_a) / cfg.duration_s)
+    path = _eight(u, cfg.width_m, cfg.height_m) * _lobe_scale(u, cfg.lobe_scale)[:, None]
+    return t_own, path
+
+
+# ---------------------------------------------------------------- measures
+def mse_m2(a: np.ndarray, b: np.ndarray) -> float:
+    """Mean squared Euclidean distance between two (P, 2) paths sample by sample (m^2)."""
+    return float(np.mean(np.sum((a - b) ** 2, axis=1)))
+
+
+def drawn_errors(adapted_t, adapted, drawn_t, drawn) -> tuple[float, float]:
+    """(drawn_mse_m2, shape_rms_mm): ink against the adapted demonstration, in time and in shape."""
+    from sim.metrics import distance_to_polyline
+
+    inside = (drawn_t >= adapted_t[0]) & (drawn_t <= adapted_t[-1])
+    if np.count_nonzero(inside) < 2:
+        raise ExperimentError("production: the pen left almost no ink during the movement")
+    t_ink, ink = drawn_t[inside], drawn[inside]
+    ink_at = np.column_stack([np.interp(adapted_t, t_ink, ink[:, d]) for d in range(2)])
+    shape = distance_to_polyline(ink, adapted)
+    return mse_m2(ink_at, adapted), float(1e3 * np.sqrt(np.mean(shape**2)))
+
+
+def _timed(fn, *args, repeats: int = 5, **kw):
+    """(result, median wall seconds) of ``fn(*args, **kw)``."""
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn(*args, **kw)
+        times.append(time.perf_counter() - t0)
+    return out, float(np.median(times))
+
+
+@dataclass
+class Results:
+    cfg: Config
+    demo_t: np.ndarray = None
+    demo: np.ndarray = None
+    partial_t: np.ndarray = None  # on the partial demonstration's own clock
+    partial: np.ndarray = None
+    partial_on_movement_t: np.ndarray = None
+    adapted: np.ndarray = None
+    n_kernels: int = 0
+    mse_by_n: dict = field(default_factory=dict)
+    updated_kernels: list = field(default_factory=list)
+    models: dict = field(default_factory=dict)
+    rollouts: dict = field(default_factory=dict)
+    fit_time_s: dict = field(default_factory=dict)
+    drawings: dict = field(default_factory=dict)
+    learning: object = None
+    adaptation: object = None
+    original_model: object = None
+    phase_time_s: dict = field(default_factory=dict)
+
+
+class _Phase:
+    """Times a phase and turns any failure into an ExperimentError naming the phase."""
+
+    def __init__(self, name: str, res: Results):
+        self.name, self.res = name, res
+
+    def __enter__(self):
+        self.t0 = time.perf_counter()
+        return self
+
+    def __exit__(self, typ, exc, tb):
+        self.res.phase_time_s[self.name] = time.perf_counter() - self.t0
+        if exc is not None and not isinstance(exc, ExperimentError):
+            raise ExperimentError(f"phase '{self.name}' failed: {type(exc).__name__}: {exc}") from exc
+        return False
+
+
+def run(cfg: Config, progress: bool = True) -> Results:
+    """Learning, adaptation and production; returns everything measured (no files written)."""
+    from tqdm import tqdm
+
+    from sim import DrawingRobot
+    from sim.teaching import teach, teach_partial
+
+    res = Results(cfg)
+    bar = tqdm(total=6, desc="figure eight", unit="step", disable=not progress, leave=False)
+    with _Phase("learning", res):
+        robot = DrawingRobot(control=cfg.control, seed=cfg.seed)
+        bar.set_postfix_str("teaching the eight")
+        _, hand = intended_demonstration(cfg)
+        res.learning = teach(robot, hand, cfg.rate_hz, seed=cfg.seed)
+        res.demo_t, res.demo = res.learning.t, res.learning.y
+        bar.update()
+        bar.set_postfix_str("choosing N (eq. 10)")
+        sel = select_n_kernels(res.demo_t, res.demo, cfg.phi_m2, n_max=cfg.n_max)
+        res.n_kernels, res.mse_by_n, res.original_model = sel.n_kernels, sel.mse_by_n, sel.model
+        bar.update()
+    with _Phase("adaptation", res):
+        bar.set_postfix_str("teaching the smaller right lobe")
+        t_own, hand_partial = intended_partial(cfg)
+        res.adaptation = teach_partial(robot, hand_partial, res.demo, cfg.rate_hz, seed=cfg.seed + 1)
+        res.partial_t, res.partial = res.adaptation.t, res.adaptation.y
+        model = res.original_model
+        t_mov = model.align(res.partial_t, res.partial)
+        res.partial_on_movement_t = t_mov
+        inside = (res.demo_t >= t_mov[0]) & (res.demo_t <= t_mov[-1])
+        res.adapted = res.demo.copy()
+        res.adapted[inside] = np.column_stack([np.interp(res.demo_t[inside], t_mov, res.partial[:, d]) for d in range(2)])
+        bar.update()
+        bar.set_postfix_str("Algorithm 1 and batch re-fits")
+        model.rollout()  # the learned model as the user last saw it: its reproduction is cached
+        upd, res.fit_time_s["dmpplus_update"] = _timed(model.update, res.partial_t, res.partial, clock="own")
+        res.updated_kernels = upd.updated_kernels.tolist()
+        plus, res.fit_time_s["dmpplus_batch"] = _timed(lambda: DMPPlus(res.n_kernels).fit(res.demo_t, res.adapted))
+        dmp, res.fit_time_s["dmp_batch"] = _timed(lambda: DMP(res.n_kernels).fit(res.demo_t, res.adapted))
+        res.models = {"dmpplus_update": upd, "dmpplus_batch": plus, "dmp_batch": dmp}
+        res.rollouts = {k: m.rollout() for k, m in res.models.items()}
+        bar.update()
+    with _Phase("production", res):
+        for name in METHODS:
+            bar.set_postfix_str(f"drawing {name}")
+            res.drawings[name] = robot.draw(res.rollouts[name], rate_hz=cfg.rate_hz)
+        bar.update()
+    res.robot = robot
+    bar.close()
+    return res
+
+
+def metrics_dict(res: Results, runtime_s: float) -> dict:
+    methods = {}
+    for name in METHODS:
+        d = res.drawings[name]
+        drawn_mse, shape_rms = drawn_errors(res.demo_t, res.adapted, d.drawn_t, d.drawn)
+        methods[name] = {
+            "cartesian_mse_m2": mse_m2(res.rollouts[name], res.adapted),
+            "drawn_mse_m2": drawn_mse,
+            "drawn_rms_mm": 1e3 * float(np.sqrt(drawn_mse)),
+            "shape_rms_mm": shape_rms,
+            "contact_fraction": d.contact_fraction,
+            "fit_time_s": res.fit_time_s[name],
+            "drawn_vs_commanded_rms_mm": d.drawn_rms_mm,
+            "max_torque_ratio": d.max_torque_ratio,
+            "realtime_factor": d.realtime_factor,
+        }
+    return {
+        "n_kernels": res.n_kernels,
+        "phi": res.cfg.phi_m2,
+        "phi_units": "m^2, dmpplus.mse (mean over samples and over x, y)",
+        "demo_rate_hz": res.cfg.rate_hz,
+        "updated_kernels": res.updated_kernels,
+        "updated_fraction": len(res.updated_kernels) / res.n_kernels,
+        "segment_s": [float(res.partial_on_movement_t[0]), float(res.partial_on_movement_t[-1])],
+        "segment_fraction": float((res.partial_on_movement_t[-1] - res.partial_on_movement_t[0]) / res.cfg.duration_s),
+        "mse_by_n": {str(k): v for k, v in res.mse_by_n.items()},
+        "methods": methods,
+        "mse_units": "m^2: squared Euclidean distance to the adapted demonstration, averaged over its samples",
+        "teaching": {"learning": res.learning.metrics(), "adaptation": res.adaptation.metrics()},
+        "phase_time_s": res.phase_time_s,
+        "runtime_s": runtime_s,
+        "config": asdict(res.cfg),
+    }
+
+
+# ---------------------------------------------------------------- figures
+def figures(res: Results, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    mm = 1e3
+    fig, ax = plt.subplots(1, 2, figsize=(12, 4.2))
+    ax[0].plot(mm * res.demo[:, 0], mm * res.demo[:, 1], "k", lw=1.5, label="original demonstration")
+    ax[0].plot(mm * res.partial[:, 0], mm * res.partial[:, 1], "C1", lw=2, label="partial demonstration")
+    ax[0].set(xlabel="x [mm]", ylabel="y [mm]", title="Fig. 4a: kinesthetic demonstrations", aspect="equal")
+    ax[0].legend(loc="lower left", fontsize=8)
+    ax[1].plot(mm * res.adapted[:, 0], mm * res.adapted[:, 1], "C2", lw=1.5, label="adapted (segment replaced)")
+    ax[1].plot(mm * res.demo[:, 0], mm * res.demo[:, 1], "k:", lw=1, label="original")
+    ax[1].set(xlabel="x [mm]", ylabel="y [mm]", title="Fig. 4b: adapted trajectory (smaller right half)", aspect="equal")
+    ax[1].legend(loc="lower left", fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, out / "fig4_demonstrations.png")
+
+    labels = {"dmpplus_update": "DMP+ update (Alg. 1)", "dmpplus_batch": "DMP+ batch", "dmp_batch": "DMP batch"}
+    fig, ax = plt.subplots(2, 3, figsize=(15, 7.5), gridspec_kw={"height_ratios": [2.2, 1]})
+    for j, name in enumerate(METHODS):
+        d = res.drawings[name]
+        a = ax[0, j]
+        a.plot(mm * res.adapted[:, 0], mm * res.adapted[:, 1], color="0.6", lw=4, alpha=0.5, label="adapted demonstration")
+        a.plot(mm * d.drawn[:, 0], mm * d.drawn[:, 1], "C0" if j < 2 else "C3", lw=0.8, label="ink (contact points)")
+        a.set(title=labels[name], xlabel="x [mm]", ylabel="y [mm]", aspect="equal")
+        a.legend(loc="lower left", fontsize=7)
+    for j, name in enumerate(METHODS):
+        d = res.drawings[name]
+        inside = (d.drawn_t >= 0) & (d.drawn_t <= res.demo_t[-1])
+        ink_at = np.column_stack([np.interp(res.demo_t, d.drawn_t[inside], d.drawn[inside, k]) for k in range(2)])
+        ax[1, 0].plot(res.demo_t, mm * np.linalg.norm(ink_at - res.adapted, axis=1), label=labels[name])
+    seg = res.partial_on_movement_t
+    ax[1, 0].axvspan(seg[0], seg[-1], color="C1", alpha=0.1, label="updated segment")
+    ax[1, 0].set(xlabel="t [s]", ylabel="ink error [mm]", title="distance to the adapted demonstration", yscale="log")
+    ax[1, 0].legend(fontsize=7)
+    for k, axis in enumerate("xy"):
+        a = ax[1, 1 + k]
+        a.plot(res.demo_t, mm * res.adapted[:, k], color="0.6", lw=4, alpha=0.5, label="adapted")
+        for name in METHODS:
+            a.plot(res.demo_t, mm * res.rollouts[name][:, k], lw=1, label=labels[name])
+        a.set(xlabel="t [s]", ylabel=f"{axis} [mm]", title=f"commanded {axis}(t)")
+        a.legend(fontsize=7)
+    fig.tight_layout()
+    save_figure(fig, out / "fig5_reproductions.png")
+
+
+def write_outputs(res: Results, out: Path, runtime_s: float) -> dict:
+    figures(res, out)
+    arrays = {
+        "demo_t": res.demo_t,
+        "demo": res.demo,
+        "adapted_t": res.demo_t,
+        "adapted": res.adapted,
+        "partial_t": res.partial_t,
+        "partial": res.partial,
+        "partial_on_movement_t": res.partial_on_movement_t,
+    }
+    for name in METHODS:
+        d = res.drawings[name]
+        arrays[f"{name}_rollout"] = res.rollouts[name]
+        arrays[f"{name}_drawn_t"] = d.drawn_t
+        arrays[f"{name}_drawn"] = d.drawn
+        arrays[f"{name}_force_n"] = d.force_n
+    write_npz(out / "paths.npz", **arrays)
+    if res.cfg.record:
+        from .recording import write_recording
+
+        x_demo, f_demo = res.original_model.forcing_targets(res.demo_t, res.adapted)
+        t_f = res.demo_t[: x_demo.shape[0]]
+        forcing = {"target_adapted": (t_f, f_demo)}
+        for name in METHODS:
+            forcing[name] = (t_f, res.models[name].forcing_term(x_demo))
+        write_recording(
+            out / "figure_eight.rrd",
+            robot=res.robot,
+            learning=res.learning,
+            adaptation=res.adaptation,
+            demo_t=res.demo_t,
+            demo=res.demo,
+            adapted_t=res.demo_t,
+            adapted=res.adapted,
+            productions=res.drawings,
+            rollouts=res.rollouts,
+            forcing=forcing,
+            updated_window_s=(float(res.partial_on_movement_t[0]), float(res.partial_on_movement_t[-1])),
+            frame_rate_hz=res.cfg.frame_rate_hz,
+        )
+    metrics = metrics_dict(res, runtime_s)
+    write_json(out / "metrics.json", metrics)  # last, so a finished metrics.json means a finished run
+    return metrics
+
+
+def summary_table(metrics: dict) -> str:
+    rows = []
+    for name in METHODS:
+        m = metrics["methods"][name]
+        rows.append(
+            [
+                name,
+                f"{m['cartesian_mse_m2']:.3g}",
+                f"{m['drawn_mse_m2']:.3g}",
+                f"{m['drawn_rms_mm']:.3f}",
+                f"{m['shape_rms_mm']:.3f}",
+                f"{100 * m['contact_fraction']:.2f} %",
+                f"{1e3 * m['fit_time_s']:.2f}",
+            ]
+        )
+    head = ["method", "cartesian MSE [m^2]", "drawn MSE [m^2]", "drawn RMS [mm]", "shape RMS [mm]", "contact", "fit [ms]"]
+    k = metrics["updated_kernels"]
+    return (
+        f"N = {metrics['n_kernels']} (eq. 10, phi = {metrics['phi']:.3g} m^2); update re-learned kernels "
+        f"{k[0]}..{k[-1]} ({len(k)} of {metrics['n_kernels']}); segment {metrics['segment_fraction']:.0%} of the movement\n\n"
+        + markdown_table(head, rows)
+        + f"\nruntime {metrics['runtime_s']:.1f} s\n"
+    )
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m experiments.figure_eight", description=__doc__.splitlines()[0])
+    p.add_argument("--out", required=True, help="output folder (new or empty, unless --overwrite)")
+    p.add_argument("--overwrite", action="store_true", help="allow writing into a non-empty --out")
+    p.add_argument("--seed", type=int, default=0, help="seed of the simulated person (default 0)")
+    p.add_argument("--phi", type=float, default=Config.phi_m2, help="eq. (10) threshold in m^2 (default %(default)s)")
+    p.add_argument("--control", choices=("servo", "computed_torque"), default=Config.control,
+                   help="arm control during production and teaching (default %(default)s)")
+    p.add_argument("--no-recording", action="store_true", help="skip the Rerun recording")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = p.parse_args(argv)
+    t0 = time.perf_counter()
+    try:
+        if not np.isfinite(args.phi) or args.phi <= 0:
+            raise ExperimentError(f"--phi must be a positive number; got {args.phi}")
+        out = prepare_out_dir(args.out, args.overwrite)
+        stale = out / "metrics.json"
+        if stale.exists():
+            stale.unlink()  # never leave an older run's metrics beside a newer run's partial outputs
+        cfg = Config(seed=args.seed, phi_m2=args.phi, control=args.control, record=not args.no_recording)
+        res = run(cfg, progress=not args.quiet)
+        metrics = write_outputs(res, out, time.perf_counter() - t0)
+    except ExperimentError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(summary_table(metrics))
+    print(f"wrote {out}/metrics.json, paths.npz, fig4_demonstrations.png, fig5_reproductions.png"
+          + ("" if args.no_recording else ", figure_eight.rrd (open with: rerun " + str(out / "figure_eight.rrd") + ")"))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
