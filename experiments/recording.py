@@ -1,0 +1,384 @@
+"""One Rerun recording of the figure-eight experiment: teaching, adaptation and the three productions.
+
+The file holds, on one timeline ``time`` (seconds on each movement's own clock):
+
+- ``world/...``: the static scene (table, pedestal) in the world frame (z up, metres).
+- ``learning/...``, ``adaptation/...``: the arm posed from the teaching record's 50 Hz
+  encoder readings, the intended and hand paths, and the recorded pen path growing.
+- ``production/<method>/...``: the arm posed from the simulation at ``frame_rate_hz``,
+  the commanded path on the table, the ink appearing as it is drawn, joint angles
+  ``joints/q1..q7`` and the pen force ``pen_force_n``.
+- ``demos/...``: the demonstrations, rollouts and inks in the table's drawing frame (2-D).
+- ``forcing/<name>/x|y``: forcing terms as time series.
+
+Each body's primitives are logged once, static, under ``<phase>/robot/<body>/<geom>``; the
+body's pose ``world_T_body`` is a ``Transform3D`` on ``<phase>/robot/<body>``, sent as
+columns for the whole phase. Ink is sent as new points per frame only, and the views show
+them accumulated (visible time range from the start to the cursor).
+Arrays of samples are ``(P, D)``: P samples, D dimensions.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import uuid
+from collections import defaultdict
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+from scipy.spatial.transform import Rotation
+
+if TYPE_CHECKING:
+    from sim import DrawingResult, DrawingRobot, GeomShape
+    from sim.teaching import TeachingRecord
+
+__all__ = ["write_recording", "recording_entities", "RecordingError", "METHOD_COLORS"]
+
+TIMELINE = "time"
+#: method key -> RGB; other keys get colours from ``_PALETTE``
+METHOD_COLORS = {
+    "dmpplus_update": (230, 120, 20),
+    "dmpplus_batch": (40, 110, 220),
+    "dmp_batch": (120, 120, 120),
+}
+_PALETTE = [(200, 40, 120), (30, 160, 90), (150, 90, 200), (200, 170, 30)]
+#: ink drawn this far above the table surface so it is not hidden by the sheet (m)
+INK_LIFT_M = 0.0004
+INK_RADIUS_M = 0.0008
+LINE_RADIUS_M = 0.0006
+#: 2-D entities live in the table frame (y up); Rerun's 2-D view draws y down, so they are mirrored by a transform
+_FLIP_Y = rr.Transform3D(scale=[1.0, -1.0, 1.0])
+
+
+class RecordingError(ValueError):
+    """The inputs of a recording are inconsistent; the message says which and what was expected."""
+
+
+# -- small pure helpers --------------------------------------------------------------------
+def _rgb(rgba: tuple[float, ...]) -> tuple[int, int, int, int]:
+    return tuple(int(round(255 * float(np.clip(c, 0.0, 1.0)))) for c in rgba)  # type: ignore[return-value]
+
+
+def _method_color(name: str, i: int) -> tuple[int, int, int]:
+    return METHOD_COLORS.get(name, _PALETTE[i % len(_PALETTE)])
+
+
+def _entity_name(body: str) -> str:
+    """``iiwa/link3`` -> ``link3``, ``iiwa/pen/refill`` -> ``refill``, ``table/table`` -> ``table``."""
+    return body.rstrip("/").split("/")[-1]
+
+
+def _table_to_world(world_T_table: np.ndarray, xy: np.ndarray, z_m: float = 0.0) -> np.ndarray:
+    """Points (P, 3) in the world for table-frame points ``xy`` (P, 2) at height ``z_m`` above the surface."""
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    p = np.column_stack([xy, np.full(len(xy), z_m)])
+    return p @ world_T_table[:3, :3].T + world_T_table[:3, 3]
+
+
+def _frame_indices(t: np.ndarray, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """Frame times from ``t[0]`` to ``t[-1]`` at ``rate_hz`` and, for each, the index of the sample at or before it."""
+    t = np.asarray(t, dtype=float)
+    n = int(np.floor((t[-1] - t[0]) * rate_hz + 1e-9)) + 1
+    t_frames = t[0] + np.arange(n) / rate_hz
+    idx = np.clip(np.searchsorted(t, t_frames + 1e-9, side="right") - 1, 0, len(t) - 1)
+    return t_frames, idx
+
+
+def _bin_by_frame(t_frames: np.ndarray, t_points: np.ndarray) -> np.ndarray:
+    """Index of the frame at which each point (drawn at ``t_points``) first shows: the first frame at or after it."""
+    return np.clip(np.searchsorted(t_frames, np.asarray(t_points) - 1e-9, side="left"), 0, len(t_frames) - 1)
+
+
+def _check_series(name: str, t: np.ndarray, x: np.ndarray, dims: int | None = None) -> None:
+    t, x = np.asarray(t), np.asarray(x)
+    if t.ndim != 1 or len(t) < 1 or len(x) != len(t):
+        raise RecordingError(f"{name}: expected t (P,) and samples of the same length; got {t.shape} and {x.shape}")
+    if dims is not None and (x.ndim != 2 or x.shape[1] != dims):
+        raise RecordingError(f"{name}: expected samples (P, {dims}); got shape {x.shape}")
+    if len(t) > 1 and np.any(np.diff(t) < 0):
+        k = int(np.flatnonzero(np.diff(t) < 0)[0]) + 1
+        raise RecordingError(f"{name}: t must be non-decreasing; t[{k}] = {t[k]:.4f} < t[{k - 1}] = {t[k - 1]:.4f}")
+
+
+# -- logging ----------------------------------------------------------------------------
+class _Writer:
+    """Logs into one ``RecordingStream``: geometry, poses, paths and series."""
+
+    def __init__(self, rec: rr.RecordingStream, robot: "DrawingRobot") -> None:
+        self.rec = rec
+        self.robot = robot
+        self.world_T_table = robot.world_T_table
+        self.table_T_world = robot.table_T_world
+        shapes: dict[str, list[GeomShape]] = defaultdict(list)
+        for g in robot.link_geometry(include_static=True):
+            shapes[g.body].append(g)
+        self.shapes = dict(shapes)
+        self.moving = [b for b in self.shapes if b.startswith(robot.names.robot_prefix)]
+        self.static = [b for b in self.shapes if not b.startswith(robot.names.robot_prefix)]
+        names = [_entity_name(b) for b in self.shapes]
+        if len(set(names)) != len(names):
+            raise RecordingError(f"body names do not map to distinct entity names: {sorted(self.shapes)}")
+
+    # geometry
+    def shapes_static(self, body_path: str, shapes: list["GeomShape"]) -> None:
+        """Log a body's primitives once, each under ``body_path/<geom>`` in the body frame."""
+        for g in shapes:
+            T = g.body_T_geom
+            quat = Rotation.from_matrix(T[:3, :3]).as_quat()  # x, y, z, w as Rerun wants
+            color = _rgb(g.rgba)
+            path = f"{body_path}/{_entity_name(g.name)}"
+            if g.type == "capsule":
+                r, h = g.size
+                # MuJoCo's capsule is centred on its origin; Rerun's runs from z = 0 to z = length
+                start = T[:3, 3] - h * T[:3, 2]
+                arch = rr.Capsules3D(lengths=[2 * h], radii=[r], translations=[start], quaternions=[quat],
+                                     colors=[color], fill_mode="solid")
+            elif g.type == "cylinder":
+                r, h = g.size
+                arch = rr.Cylinders3D(lengths=[2 * h], radii=[r], centers=[T[:3, 3]], quaternions=[quat],
+                                      colors=[color], fill_mode="solid")
+            elif g.type == "box":
+                arch = rr.Boxes3D(half_sizes=[g.size], centers=[T[:3, 3]], quaternions=[quat], colors=[color],
+                                  fill_mode="solid")
+            elif g.type in ("sphere", "ellipsoid"):
+                half = [g.size[0]] * 3 if g.type == "sphere" else list(g.size)
+                arch = rr.Ellipsoids3D(half_sizes=[half], centers=[T[:3, 3]], quaternions=[quat], colors=[color],
+                                       fill_mode="solid")
+            else:  # pragma: no cover - link_geometry filters the types
+                continue
+            self.rec.log(path, arch, static=True)
+
+    def scene(self) -> None:
+        """The static scene: z up, table and pedestal posed once."""
+        self.rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        fk = self.robot.forward_kinematics(self.robot.q_centre)
+        for b in self.static:
+            path = f"world/{_entity_name(b)}"
+            T = fk[b]
+            self.rec.log(path, rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]), static=True)
+            self.shapes_static(path, self.shapes[b])
+
+    def arm(self, root: str, t: np.ndarray, q: np.ndarray) -> None:
+        """The arm under ``root/robot``: static primitives, and ``world_T_body`` at each ``t`` (F,) for ``q`` (F, 7)."""
+        robot = self.robot
+        n_frames = len(t)
+        fks = [robot.forward_kinematics(qi) for qi in q]  # MuJoCo kinematics, one call per frame
+        # the refill slides in while the pen presses on the table: put the tip on the surface then
+        link7, pen, refill = robot.names.link7_body, robot.names.pen_body, robot.names.refill_body
+        world_T_link7 = np.stack([f[link7] for f in fks])
+        world_T_tip = world_T_link7 @ robot.link7_T_tip
+        tip_height = world_T_tip[:, :3, 3] @ self.table_T_world[2, :3] + self.table_T_world[2, 3]
+        slide = np.clip(tip_height, -0.010, 0.0)
+        time_col = rr.TimeColumn(TIMELINE, duration=np.asarray(t, dtype=float))
+        for b in self.moving:
+            path = f"{root}/robot/{_entity_name(b)}"
+            self.shapes_static(path, self.shapes[b])
+            T = np.stack([f[b] for f in fks])
+            pos = T[:, :3, 3].copy()
+            if b == refill:
+                pos += slide[:, None] * np.stack([f[pen] for f in fks])[:, :3, 2]
+            quat = Rotation.from_matrix(T[:, :3, :3]).as_quat()
+            if n_frames:
+                self.rec.send_columns(path, indexes=[time_col],
+                                      columns=rr.Transform3D.columns(translation=pos, quaternion=quat))
+
+    def growing_points(self, path: str, t_frames: np.ndarray, t_points: np.ndarray, points: np.ndarray,
+                       color: tuple[int, ...], radius: float, dims: int) -> None:
+        """Points appearing over time: each frame carries only the points new since the previous frame."""
+        if len(points) == 0:
+            return
+        frame = _bin_by_frame(t_frames, t_points)
+        counts = np.bincount(frame, minlength=len(t_frames))
+        keep = counts > 0
+        order = np.argsort(frame, kind="stable")
+        arch = rr.Points3D if dims == 3 else rr.Points2D
+        cols = arch.columns(positions=points[order]).partition(lengths=counts[keep])
+        self.rec.send_columns(path, indexes=[rr.TimeColumn(TIMELINE, duration=t_frames[keep])], columns=cols)
+        self.rec.log(path, arch.from_fields(radii=[radius], colors=[color]), static=True)
+
+    def line3d(self, path: str, xy: np.ndarray, color: tuple[int, ...], z_m: float = INK_LIFT_M / 2) -> None:
+        """A static line strip on the table surface for table-frame points ``xy`` (P, 2)."""
+        self.rec.log(path, rr.LineStrips3D([_table_to_world(self.world_T_table, xy, z_m)], radii=[LINE_RADIUS_M],
+                                           colors=[color]), static=True)
+
+    def line2d(self, path: str, xy: np.ndarray, color: tuple[int, ...], label: str | None = None) -> None:
+        self.rec.log(path, rr.LineStrips2D([np.asarray(xy, dtype=float)], radii=[LINE_RADIUS_M], colors=[color],
+                                           labels=[label] if label else None), static=True)
+
+    def scalars(self, path: str, t: np.ndarray, x: np.ndarray, name: str, color: tuple[int, ...],
+                width: float = 1.5) -> None:
+        """A time series on ``time``: samples ``x`` (P,) at ``t`` (P,)."""
+        self.rec.log(path, rr.SeriesLines(names=[name], colors=[color], widths=[width]), static=True)
+        self.rec.send_columns(path, indexes=[rr.TimeColumn(TIMELINE, duration=np.asarray(t, dtype=float))],
+                              columns=rr.Scalars.columns(scalars=np.asarray(x, dtype=float)))
+
+
+def _joint_colors() -> list[tuple[int, int, int]]:
+    import matplotlib  # only for its colour map; no figures
+
+    cmap = matplotlib.colormaps["tab10"]
+    return [tuple(int(255 * c) for c in cmap(j)[:3]) for j in range(7)]
+
+
+def _blueprint(methods: list[str], forcing_names: list[str]) -> rrb.Blueprint:
+    """Default layout: per-phase 3-D tabs on the left; 2-D demos, joints, force and forcing on the right."""
+    accumulate = rrb.VisibleTimeRange(TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
+                                      end=rrb.TimeRangeBoundary.cursor_relative())
+    phases = [f"production/{m}" for m in methods] + ["learning", "adaptation"]
+    views3d = [
+        rrb.Spatial3DView(name=f"3-D {p.split('/')[-1]}", origin="/", contents=["+ /world/**", f"+ /{p}/**"],
+                          time_ranges=accumulate)
+        for p in phases
+    ]
+    joints = [
+        rrb.TimeSeriesView(name=f"joints {m} (rad)", origin=f"production/{m}/joints") for m in methods
+    ]
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Tabs(*views3d),
+            rrb.Vertical(
+                rrb.Spatial2DView(name="demonstrations and inks (table frame, m)", origin="demos",
+                                  time_ranges=accumulate),
+                rrb.Tabs(*joints),
+                rrb.TimeSeriesView(name="pen force (N)", origin="production",
+                                   contents=[f"+ /production/{m}/pen_force_n" for m in methods]),
+                rrb.TimeSeriesView(name="forcing terms", origin="forcing"),
+                row_shares=[3, 2, 2, 2],
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=False,
+    )
+
+
+def write_recording(
+    path: str | os.PathLike[str],
+    *,
+    robot: "DrawingRobot",
+    learning: "TeachingRecord",
+    adaptation: "TeachingRecord",
+    demo_t: np.ndarray,
+    demo: np.ndarray,
+    adapted_t: np.ndarray,
+    adapted: np.ndarray,
+    productions: dict[str, "DrawingResult"],
+    rollouts: dict[str, np.ndarray],
+    forcing: dict[str, tuple[np.ndarray, np.ndarray]],
+    updated_window_s: tuple[float, float],
+    frame_rate_hz: float = 25.0,
+    app_id: str = "dmpplus_figure_eight",
+) -> Path:
+    """Write the experiment as one Rerun recording ``path`` (``.rrd``) with a default blueprint; return its path.
+
+    ``demo`` (P, 2) and ``adapted`` (P', 2) are table-frame paths (m) at ``demo_t``, ``adapted_t``;
+    ``rollouts[m]`` (P, 2) is method ``m``'s commanded path on ``demo_t``; ``forcing[name]`` is
+    ``(t (P',), f (P', 2))``. The file is written to a temporary file in the same folder and
+    moved into place, so a reader never sees half a recording.
+    """
+    out = Path(path)
+    if not out.parent.is_dir():
+        raise RecordingError(f"folder {out.parent} of the recording does not exist")
+    if not (np.isfinite(frame_rate_hz) and 1.0 <= frame_rate_hz <= 200.0):
+        raise RecordingError(f"frame_rate_hz must be in [1, 200] Hz; got {frame_rate_hz}")
+    if not productions:
+        raise RecordingError("productions is empty; expected at least one method's DrawingResult")
+    _check_series("demo", demo_t, demo, 2)
+    _check_series("adapted", adapted_t, adapted, 2)
+    for m, xy in rollouts.items():
+        _check_series(f"rollouts[{m!r}]", demo_t, xy, 2)
+    for name, (ft, f) in forcing.items():
+        _check_series(f"forcing[{name!r}]", ft, f, 2)
+    w0, w1 = map(float, updated_window_s)
+    if not w0 <= w1:
+        raise RecordingError(f"updated_window_s must be (start, end) with start <= end; got {updated_window_s}")
+    methods = list(productions)
+    colors = {m: _method_color(m, i) for i, m in enumerate(methods)}
+
+    rec = rr.RecordingStream(app_id, recording_id=uuid.uuid4())
+    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
+    os.close(fd)
+    try:
+        rec.save(tmp, default_blueprint=_blueprint(methods, list(forcing)))
+        w = _Writer(rec, robot)
+        w.scene()
+        _log_teaching(w, "learning", learning, (40, 160, 60))
+        _log_teaching(w, "adaptation", adaptation, (200, 40, 120))
+        jcolors = _joint_colors()
+        for m in methods:
+            _log_production(w, m, productions[m], colors[m], frame_rate_hz, jcolors)
+        _log_demos(w, demo, adapted, adapted_t, adaptation, rollouts, productions, colors, (w0, w1), frame_rate_hz)
+        for name, (ft, f) in forcing.items():
+            for k, axis in enumerate("xy"):
+                shade = (40, 110, 220) if axis == "x" else (230, 120, 20)
+                w.scalars(f"forcing/{name}/{axis}", ft, np.asarray(f)[:, k], f"{name} {axis}", shade)
+        rec.flush()
+        rec.disconnect()
+        os.replace(tmp, out)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return out
+
+
+def _log_teaching(w: _Writer, root: str, record: "TeachingRecord", color: tuple[int, int, int]) -> None:
+    """A demonstration: the arm at the 50 Hz encoder samples, intended and hand paths, the recording growing."""
+    _check_series(f"{root} record", record.t, record.q, 7)
+    w.arm(root, record.t, record.q)
+    w.line3d(f"{root}/intended", record.intended, (150, 150, 150))
+    w.line3d(f"{root}/hand", record.hand, (230, 170, 120))
+    pts = _table_to_world(w.world_T_table, record.y, INK_LIFT_M)
+    w.growing_points(f"{root}/recorded", record.t, record.t, pts, color, INK_RADIUS_M, 3)
+
+
+def _log_production(w: _Writer, m: str, res: "DrawingResult", color: tuple[int, int, int], frame_rate_hz: float,
+                    jcolors: list[tuple[int, int, int]]) -> None:
+    """One production: the arm at ``frame_rate_hz``, commanded path, ink as drawn, joints and pen force."""
+    root = f"production/{m}"
+    _check_series(f"productions[{m!r}] sim", res.sim_t, res.sim_q, 7)
+    t_frames, idx = _frame_indices(res.sim_t, frame_rate_hz)
+    w.arm(root, t_frames, res.sim_q[idx])
+    w.line3d(f"{root}/commanded", res.commanded, (60, 60, 60))
+    ink = _table_to_world(w.world_T_table, res.drawn, INK_LIFT_M)
+    w.growing_points(f"{root}/ink", t_frames, res.drawn_t, ink, color, INK_RADIUS_M, 3)
+    for j in range(res.sim_q.shape[1]):
+        w.scalars(f"{root}/joints/q{j + 1}", res.sim_t, res.sim_q[:, j], f"{m} q{j + 1}", jcolors[j])
+    w.scalars(f"{root}/pen_force_n", res.sim_t, res.sim_force_n, f"{m} pen force (N)", color)
+
+
+def _log_demos(w: _Writer, demo: np.ndarray, adapted: np.ndarray, adapted_t: np.ndarray,
+               adaptation: "TeachingRecord", rollouts: dict[str, np.ndarray],
+               productions: dict[str, "DrawingResult"], colors: dict[str, tuple[int, int, int]],
+               window_s: tuple[float, float], frame_rate_hz: float) -> None:
+    """The 2-D table-frame view: demonstrations, the updated window, rollouts and inks (inks grow with time)."""
+    rec = w.rec
+    for top in ("original", "adapted", "partial", "updated_window", "rollout", "ink"):
+        rec.log(f"demos/{top}", _FLIP_Y, static=True)
+    w.line2d("demos/original", demo, (40, 160, 60), "original")
+    w.line2d("demos/adapted", adapted, (150, 60, 200), "adapted")
+    w.line2d("demos/partial", adaptation.y, (200, 40, 120), "partial")
+    inside = (adapted_t >= window_s[0]) & (adapted_t <= window_s[1])
+    if inside.sum() >= 2:
+        rec.log("demos/updated_window", rr.LineStrips2D([adapted[inside]], radii=[3 * LINE_RADIUS_M],
+                                                        colors=[(250, 210, 60, 140)]), static=True)
+    for m, xy in rollouts.items():
+        w.line2d(f"demos/rollout/{m}", xy, colors.get(m, (90, 90, 90)))
+    for m, res in productions.items():
+        if len(res.drawn):
+            k0, k1 = np.floor(res.drawn_t[0] * frame_rate_hz), np.ceil(res.drawn_t[-1] * frame_rate_hz)
+            t_frames = np.arange(k0, k1 + 1) / frame_rate_hz
+            w.growing_points(f"demos/ink/{m}", t_frames, res.drawn_t, res.drawn, colors[m], INK_RADIUS_M, 2)
+
+
+def recording_entities(path: str | os.PathLike[str]) -> dict[str, int]:
+    """Entity path -> number of rows in a recording file (static and temporal chunks together)."""
+    from rerun.chunk import RrdReader
+
+    counts: dict[str, int] = defaultdict(int)
+    for chunk in RrdReader(Path(path)).stream():
+        counts[str(chunk.entity_path)] += int(chunk.num_rows)
+    return dict(counts)

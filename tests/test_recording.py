@@ -1,0 +1,142 @@
+"""The Rerun recording of the experiment: one file, phases apart, ink logged once, the arm where the simulation had it."""
+
+import os
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rerun")
+
+import sim  # noqa: E402
+from experiments.recording import RecordingError, recording_entities, write_recording  # noqa: E402
+from sim.paths import circle  # noqa: E402
+from sim.teaching import teach  # noqa: E402
+
+METHODS = ("dmpplus_update", "dmpplus_batch", "dmp_batch")
+RATE_HZ = 50.0
+FRAME_RATE_HZ = 25.0
+
+
+@pytest.fixture(scope="module")
+def inputs():
+    """A real robot, a 2-s circle (radius 3 cm) drawn once, a 2-s taught demo and a short partial one."""
+    robot = sim.DrawingRobot()
+    path = circle(diameter_m=0.06, duration_s=2.0, rate_hz=RATE_HZ)
+    t = np.arange(len(path)) / RATE_HZ
+    drawing = robot.draw(path, rate_hz=RATE_HZ)
+    learning = teach(robot, path, RATE_HZ, seed=0)
+    adaptation = teach(robot, path[20:60], RATE_HZ, seed=1)
+    adapted = path.copy()
+    adapted[20:60] += np.array([0.0, 0.005]) * np.sin(np.linspace(0.0, np.pi, 40))[:, None]
+    f = np.column_stack([np.sin(2 * np.pi * t), np.cos(2 * np.pi * t)])
+    return dict(
+        robot=robot,
+        learning=learning,
+        adaptation=adaptation,
+        demo_t=t,
+        demo=path,
+        adapted_t=t,
+        adapted=adapted,
+        productions={m: drawing for m in METHODS},
+        rollouts={m: path for m in METHODS},
+        forcing={"target": (t, f), "learned": (t, 0.9 * f)},
+        updated_window_s=(0.4, 1.2),
+    )
+
+
+@pytest.fixture(scope="module")
+def recording(inputs, tmp_path_factory):
+    out = tmp_path_factory.mktemp("rec") / "experiment.rrd"
+    return write_recording(out, frame_rate_hz=FRAME_RATE_HZ, **inputs)
+
+
+def _batches(path, entity, static=None):
+    from rerun.chunk import RrdReader
+
+    for chunk in RrdReader(path).stream():
+        if str(chunk.entity_path) == entity and (static is None or chunk.is_static == static):
+            yield chunk.to_record_batch()
+
+
+def test_recording_is_one_nontrivial_file_written_atomically(recording):
+    assert recording.is_file() and recording.suffix == ".rrd"
+    assert recording.stat().st_size > 100_000
+    assert os.listdir(recording.parent) == [recording.name]  # no temporary file left behind
+
+
+def test_every_phase_has_its_arm_and_the_scene_is_static(recording, inputs):
+    ents = recording_entities(recording)
+    links = [f"link{i}" for i in range(1, 8)] + ["base", "pen", "refill"]
+    phases = ["learning", "adaptation"] + [f"production/{m}" for m in METHODS]
+    for phase in phases:
+        for link in links:
+            assert f"/{phase}/robot/{link}" in ents, f"missing /{phase}/robot/{link}"
+        assert f"/{phase}/robot/refill/tip" in ents
+    for e in ("/world/table/top", "/world/table/sheet", "/world/pedestal/pedestal"):
+        assert ents.get(e) == 1, e
+    # learning posed at the 50 Hz encoder samples; production at the frame rate
+    assert ents["/learning/robot/link4"] == len(inputs["learning"].t)
+    res = inputs["productions"]["dmp_batch"]
+    n_frames = int(np.floor((res.sim_t[-1] - res.sim_t[0]) * FRAME_RATE_HZ + 1e-9)) + 1
+    assert ents["/production/dmp_batch/robot/link4"] == n_frames
+
+
+def test_demos_inks_series_and_forcing_are_present(recording):
+    ents = recording_entities(recording)
+    expected = ["/demos/original", "/demos/adapted", "/demos/partial", "/demos/updated_window"]
+    for m in METHODS:
+        expected += [f"/production/{m}/ink", f"/production/{m}/commanded", f"/production/{m}/pen_force_n",
+                     f"/demos/ink/{m}", f"/demos/rollout/{m}"]
+        expected += [f"/production/{m}/joints/q{j}" for j in range(1, 8)]
+    expected += [f"/forcing/{n}/{a}" for n in ("target", "learned") for a in "xy"]
+    missing = [e for e in expected if e not in ents]
+    assert not missing, missing
+
+
+def test_ink_is_logged_once_not_regrown_every_frame(recording, inputs):
+    drawn = inputs["productions"]["dmpplus_update"].drawn
+    for entity in ("/production/dmpplus_update/ink", "/demos/ink/dmpplus_update"):
+        col = "Points3D:positions" if entity.startswith("/production") else "Points2D:positions"
+        n_points = sum(
+            sum(len(v) for v in rb.column(col).to_pylist()) for rb in _batches(recording, entity, static=False)
+        )
+        assert n_points == len(drawn), entity
+
+
+def test_series_cover_the_simulation(recording, inputs):
+    res = inputs["productions"]["dmpplus_batch"]
+    ents = recording_entities(recording)
+    assert ents["/production/dmpplus_batch/pen_force_n"] >= len(res.sim_t)
+    assert ents["/forcing/target/x"] >= len(inputs["demo_t"])
+
+
+def test_recorded_pen_tip_touches_the_table_along_the_commanded_path(recording, inputs):
+    """The refill's pose from the file, applied to the tip sphere, lands on the table near the commanded path."""
+    from scipy.spatial.transform import Rotation
+
+    robot = inputs["robot"]
+    (rb,) = list(_batches(recording, "/production/dmp_batch/robot/refill", static=False))
+    t = rb.column("time").cast("int64").to_numpy() * 1e-9  # duration in ns
+    pos = np.array([v[0] for v in rb.column("Transform3D:translation").to_pylist()])
+    quat = np.array([v[0] for v in rb.column("Transform3D:quaternion").to_pylist()])
+    (geom,) = list(_batches(recording, "/production/dmp_batch/robot/refill/tip", static=True))
+    centre = np.array(geom.column("Ellipsoids3D:centers").to_pylist()[0][0])
+    radius = geom.column("Ellipsoids3D:half_sizes").to_pylist()[0][0][0]
+    down = (t > 0.2) & (t < 1.8)
+    tip_world = pos[down] + Rotation.from_quat(quat[down]).apply(centre)
+    T = robot.table_T_world
+    tip_table = tip_world @ T[:3, :3].T + T[:3, 3]
+    assert np.all(np.abs(tip_table[:, 2] - radius) < 1.0e-3)  # sphere resting on the surface, refill pushed in
+    res = inputs["productions"]["dmp_batch"]
+    cmd = np.column_stack([np.interp(t[down], res.commanded_t, res.commanded[:, k]) for k in range(2)])
+    assert np.max(np.linalg.norm(tip_table[:, :2] - cmd, axis=1)) < 3.0e-3
+
+
+def test_writes_twice_in_one_process_and_refuses_bad_inputs(inputs, tmp_path):
+    a = write_recording(tmp_path / "a.rrd", **inputs)
+    b = write_recording(tmp_path / "b.rrd", **inputs)
+    assert recording_entities(a).keys() == recording_entities(b).keys()
+    bad = dict(inputs, rollouts={"dmp_batch": inputs["demo"][:-3]})
+    with pytest.raises(RecordingError, match="rollouts"):
+        write_recording(tmp_path / "c.rrd", **bad)
+    assert not (tmp_path / "c.rrd").exists()
