@@ -13,7 +13,7 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -25,6 +25,9 @@ from .ik import IKOptions, solve_path, solve_pose
 from .kinematics import N_JOINTS, ArmKinematics
 from .scene import ROBOT_XML, Names, SceneLayout, build_scene
 from .trajectory import PenPlan
+
+if TYPE_CHECKING:
+    from .drawing import DrawingResult
 
 __all__ = ["DrawingRobot", "CONTROL_MODES", "GeomShape"]
 
@@ -333,7 +336,7 @@ class DrawingRobot:
             if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b)
         }
 
-    def draw(self, path_xy: np.ndarray, rate_hz: float = 50.0) -> "Any":
+    def draw(self, path_xy: np.ndarray, rate_hz: float = 50.0) -> "DrawingResult":
         """Draw ``path_xy`` (P, 2) m in the table's drawing frame, sampled at ``rate_hz``; see ``sim.drawing.draw``."""
         from .drawing import draw
 

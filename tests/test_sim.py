@@ -8,7 +8,6 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import json
 import re
-import warnings
 from pathlib import Path
 
 import mujoco
@@ -20,7 +19,7 @@ from sim import DrawingRobot, IKError, PathError, SimError, TorqueLimitError, Un
 from sim.kinematics import ArmKinematics
 from sim.paths import circle, figure_eight
 from sim.scene import ROBOT_XML
-from sim.teaching import HandModel, teach, teach_partial
+from sim.teaching import HandModel, teach
 
 SIM_DIR = Path(__file__).resolve().parent.parent / "sim"
 
