@@ -347,6 +347,18 @@ def write_outputs(res: Results, out: Path, runtime_s: float) -> dict:
     return metrics
 
 
+def baseline_of(metrics: dict) -> dict:
+    """The numbers CI guards: drawn-path MSE per method, with the run's settings."""
+    return {
+        "about": "CI regression baseline for experiments.figure_eight; regenerate with "
+        "python -m experiments.figure_eight --out DIR --save-baseline tests/baselines/figure_eight.json",
+        "n_kernels": metrics["n_kernels"],
+        "config": metrics["config"],
+        "drawn_mse_m2": {k: v["drawn_mse_m2"] for k, v in metrics["methods"].items()},
+        "cartesian_mse_m2": {k: v["cartesian_mse_m2"] for k, v in metrics["methods"].items()},
+    }
+
+
 def summary_table(metrics: dict) -> str:
     rows = []
     for name in METHODS:
@@ -382,6 +394,7 @@ def main(argv=None) -> int:
                    help="arm control during production and teaching (default %(default)s)")
     p.add_argument("--no-recording", action="store_true", help="skip the Rerun recording")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--save-baseline", metavar="FILE", help="also write the CI regression baseline (drawn-path MSE per method) to FILE")
     args = p.parse_args(argv)
     t0 = time.perf_counter()
     try:
@@ -397,6 +410,8 @@ def main(argv=None) -> int:
     except ExperimentError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    if args.save_baseline:
+        write_json(args.save_baseline, baseline_of(metrics))
     print(summary_table(metrics))
     print(f"wrote {out}/metrics.json, paths.npz, fig4_demonstrations.png, fig5_reproductions.png"
           + ("" if args.no_recording else ", figure_eight.rrd (open with: rerun " + str(out / "figure_eight.rrd") + ")"))

@@ -1,0 +1,103 @@
+"""CI regression of the main job: the figure eight drawn by the simulated iiwa (learning -> adaptation -> production)."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from experiments import figure_eight
+
+BASELINE = json.loads((Path(__file__).parent / "baselines" / "figure_eight.json").read_text())
+#: A change that worsens any drawn-path MSE by more than this factor fails CI.
+WORSE_FACTOR = 1.2
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("figure_eight")
+    code = figure_eight.main(["--out", str(out), "--quiet"])
+    assert code == 0
+    return out, json.loads((out / "metrics.json").read_text())
+
+
+def test_runs_with_the_baseline_settings(run):
+    _, m = run
+    assert m["config"] | {"record": False} == BASELINE["config"] | {"record": False}
+    assert m["n_kernels"] == BASELINE["n_kernels"]
+
+
+@pytest.mark.parametrize("method", figure_eight.METHODS)
+def test_drawn_path_mse_does_not_regress(run, method):
+    _, m = run
+    got, base = m["methods"][method]["drawn_mse_m2"], BASELINE["drawn_mse_m2"][method]
+    assert got <= WORSE_FACTOR * base, f"{method}: drawn MSE {got:.3g} m^2 vs baseline {base:.3g}"
+
+
+def test_update_is_as_good_as_batch_dmpplus_and_both_beat_dmp_on_the_ink(run):
+    _, m = run
+    upd, plus, dmp = (m["methods"][k]["drawn_mse_m2"] for k in figure_eight.METHODS)
+    assert upd <= 1.15 * plus
+    assert upd <= 0.5 * dmp and plus <= 0.5 * dmp
+
+
+def test_ink_follows_the_adapted_demonstration(run):
+    _, m = run
+    assert m["methods"]["dmpplus_update"]["drawn_rms_mm"] <= 1.5
+    for k in figure_eight.METHODS:
+        assert m["methods"][k]["contact_fraction"] >= 0.99
+
+
+def test_update_relearns_fewer_than_60_percent_of_kernels(run):
+    _, m = run
+    assert 0 < len(m["updated_kernels"]) < 0.6 * m["n_kernels"]
+    assert 0.25 <= m["segment_fraction"] <= 0.5
+
+
+def test_paths_are_on_the_movement_clock(run):
+    out, _ = run
+    p = np.load(out / "paths.npz")
+    assert p["demo_t"][0] == 0.0 and np.allclose(np.diff(p["demo_t"]), 0.02)
+    for k in figure_eight.METHODS:
+        assert p[f"{k}_rollout"].shape == p["adapted"].shape
+        inside = (p[f"{k}_drawn_t"] >= 0) & (p[f"{k}_drawn_t"] <= p["adapted_t"][-1])
+        ink = np.column_stack([np.interp(p["adapted_t"], p[f"{k}_drawn_t"][inside], p[f"{k}_drawn"][inside, d]) for d in range(2)])
+        # sample by sample, the ink is near the adapted demonstration (no time offset)
+        assert np.sqrt(np.mean(np.sum((ink - p["adapted"]) ** 2, axis=1))) < 0.01
+
+
+def test_outputs_exist(run):
+    out, _ = run
+    for name in ("metrics.json", "paths.npz", "fig4_demonstrations.png", "fig5_reproductions.png", "figure_eight.rrd"):
+        assert (out / name).stat().st_size > 1000, name
+
+
+def test_recording_holds_the_phases_and_entities(run):
+    from experiments.recording import recording_entities
+
+    out, _ = run
+    entities = recording_entities(out / "figure_eight.rrd")
+    paths = " ".join(entities)
+    for needle in ("learning", "adaptation", "production/dmpplus_update", "production/dmp_batch", "demos", "forcing"):
+        assert needle in paths, f"no entity under {needle!r} in {sorted(entities)[:20]}..."
+
+
+def test_refuses_non_empty_out_and_leaves_no_metrics(tmp_path, capsys):
+    (tmp_path / "other.txt").write_text("keep me")
+    assert figure_eight.main(["--out", str(tmp_path), "--quiet", "--no-recording"]) == 2
+    assert "not empty" in capsys.readouterr().err
+    assert not (tmp_path / "metrics.json").exists()
+
+
+def test_failed_phase_is_named(tmp_path, monkeypatch, capsys):
+    import dmpplus
+
+    def broken(*a, **k):
+        raise RuntimeError("no kernels today")
+
+    monkeypatch.setattr(figure_eight, "select_n_kernels", broken)
+    assert figure_eight.main(["--out", str(tmp_path / "x"), "--quiet", "--no-recording"]) == 2
+    err = capsys.readouterr().err
+    assert "phase 'learning' failed" in err and "no kernels today" in err
+    assert not (tmp_path / "x" / "metrics.json").exists()
+    assert dmpplus.select_n_kernels is not broken
