@@ -49,6 +49,7 @@ class StepLog:
     sim_q: np.ndarray  # (K, 7) rad
     sim_tau: np.ndarray  # (K, 7) N m, joint torques the controller asked for
     sim_force_n: np.ndarray  # (K,) total normal force pen tip -> table
+    sim_slide_m: np.ndarray  # (K,) refill slide position (0 = fully out, negative = pushed in)
     contact_t: np.ndarray  # (M,) s
     contact_world: np.ndarray  # (M, 3) m
     contact_force_n: np.ndarray  # (M,)
@@ -157,6 +158,7 @@ def _simulate_servo_rollout(robot: "DrawingRobot", t0: float, ctrl: np.ndarray) 
         sim_q=sim_q,
         sim_tau=sim_tau,
         sim_force_n=force,
+        sim_slide_m=sens[:, a["slide"]].copy(),
         contact_t=sim_t[hit],
         contact_world=sens[hit][:, a["ink_pos"]],
         contact_force_n=force[hit],
@@ -197,6 +199,8 @@ def _simulate_stepwise(
     sim_q = np.empty((K, N_JOINTS))
     sim_tau = np.empty((K, N_JOINTS))
     sim_force = np.zeros(K)
+    sim_slide = np.empty(K)
+    slide = robot.slide_qpos
     c_k: list[int] = []
     c_pos: list[np.ndarray] = []
     c_f: list[float] = []
@@ -215,6 +219,7 @@ def _simulate_stepwise(
     wall0 = time.perf_counter()
     for k in range(K):
         sim_q[k] = qpos[:N_JOINTS]
+        sim_slide[k] = qpos[slide]
         if servo:
             ctrl[:N_JOINTS] = ctrl_path[k]
         else:
@@ -242,6 +247,7 @@ def _simulate_stepwise(
         sim_q=sim_q,
         sim_tau=sim_tau,
         sim_force_n=sim_force,
+        sim_slide_m=sim_slide,
         contact_t=t0 + np.asarray(c_k, dtype=float) * dt,
         contact_world=np.asarray(c_pos).reshape(-1, 3),
         contact_force_n=np.asarray(c_f),
@@ -267,6 +273,7 @@ class DrawingResult:
     sim_t: np.ndarray  # (K,) s
     sim_q: np.ndarray  # (K, 7) rad
     sim_force_n: np.ndarray  # (K,) N
+    sim_slide_m: np.ndarray  # (K,) m, refill slide (pass to forward_kinematics to animate the pen)
     sim_tau: np.ndarray  # (K, 7) N m
     sim_q_cmd: np.ndarray  # (K, 7) rad, commanded joint angles
     contact_fraction: float
@@ -308,7 +315,8 @@ class DrawingResult:
             out / "drawing.npz",
             commanded_t=self.commanded_t, commanded=self.commanded,
             drawn_t=self.drawn_t, drawn=self.drawn, force_n=self.force_n, q=self.q,
-            sim_t=self.sim_t, sim_q=self.sim_q, sim_force_n=self.sim_force_n, sim_tau=self.sim_tau,
+            sim_t=self.sim_t, sim_q=self.sim_q, sim_force_n=self.sim_force_n, sim_slide_m=self.sim_slide_m,
+            sim_tau=self.sim_tau,
         )
         js = write_json_atomic(out / "drawing.json", self.metrics())
         return npz, js
@@ -385,6 +393,7 @@ def draw(robot: "DrawingRobot", path_xy: np.ndarray, rate_hz: float = 50.0) -> D
         sim_t=log.sim_t,
         sim_q=log.sim_q,
         sim_force_n=log.sim_force_n,
+        sim_slide_m=log.sim_slide_m,
         sim_tau=log.sim_tau,
         sim_q_cmd=q_d,
         contact_fraction=contact_fraction,

@@ -170,6 +170,7 @@ class DrawingRobot:
             "qd": np.array([_sens(f"qd{i}") for i in range(1, 8)]),
             "tau": np.array([_sens(f"tau{i}") for i in range(1, 8)]),
             "jtau": np.array([_sens(f"jtau{i}") for i in range(1, 8)]),
+            "slide": _sens("tip_slide"),
             "ink_found": ink,
             "ink_force": ink + 1,
             "ink_pos": np.arange(ink + 4, ink + 7),

@@ -142,6 +142,7 @@ def build_scene(layout: SceneLayout | None = None) -> mjcf.RootElement:
         arena.sensor.add("jointvel", name=f"qd{i}", joint=joint)
         arena.sensor.add("actuatorfrc", name=f"tau{i}", actuator=robot.find("actuator", f"act{i}"))
         arena.sensor.add("jointactuatorfrc", name=f"jtau{i}", joint=joint)
+    arena.sensor.add("jointpos", name="tip_slide", joint=pen.find("joint", "tip_slide"))
     arena.sensor.add("contact", name="ink", geom1=pen.find("geom", "tip"), geom2=table.find("geom", "top"),
                      num=1, data="found force pos", reduce="mindist")
 

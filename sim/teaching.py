@@ -42,6 +42,8 @@ if TYPE_CHECKING:
 __all__ = ["HandModel", "TeachingRecord", "hand_trajectory", "teach", "estimate_lag_s"]
 
 RECORD_RATE_HZ = 50.0
+#: fastest pen speed a person is assumed to guide the arm with (m/s)
+MAX_HAND_SPEED_M_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -151,6 +153,13 @@ def teach(
     wall0 = time.perf_counter()
     path = validate_path(hand_xy, rate_hz, name="hand_xy")
     check_in_area(path, robot.drawing_area_half_m, name="hand_xy")
+    speed = np.linalg.norm(np.diff(path, axis=0), axis=1) * float(rate_hz)
+    if speed.max() > MAX_HAND_SPEED_M_S:
+        i = int(np.argmax(speed))
+        raise PathError(
+            f"hand_xy moves at {speed[i]:.2f} m/s between samples {i} and {i + 1}; expected <= "
+            f"{MAX_HAND_SPEED_M_S} m/s, as fast as a person guides a robot arm while drawing"
+        )
     hand = hand or HandModel()
     if not (np.isfinite(record_rate_hz) and 1.0 <= record_rate_hz <= 1.0 / robot.dt):
         raise SimError(f"record_rate_hz must be in [1, {1.0 / robot.dt:g}] Hz; got {record_rate_hz}")

@@ -188,6 +188,15 @@ def test_rollout_and_python_stepping_draw_the_same_ink(robot: DrawingRobot, circ
     np.testing.assert_allclose(stepped.force_n, circle_result.force_n, atol=1e-9)
     np.testing.assert_allclose(stepped.sim_tau, circle_result.sim_tau, atol=1e-8)
     np.testing.assert_array_equal(stepped.drawn_t, circle_result.drawn_t)
+    np.testing.assert_allclose(stepped.sim_slide_m, circle_result.sim_slide_m, atol=1e-12)
+
+
+def test_the_refill_is_pushed_in_while_drawing_and_out_in_the_air(circle_result) -> None:
+    res = circle_result
+    down = (res.sim_t >= 0.0) & (res.sim_t <= res.commanded_t[-1])
+    assert np.all(res.sim_slide_m[down] < -0.001)  # pressed in by the table
+    assert np.all(res.sim_slide_m >= -0.0101)  # within its 10 mm travel
+    assert abs(res.sim_slide_m[0]) < 1e-3  # hovering: resting on its stop
 
 
 def test_commanded_samples_of_the_joint_path_reproduce_the_path(robot: DrawingRobot, eight_result) -> None:
@@ -269,6 +278,17 @@ def test_draw_cli_writes_outputs_and_refuses_bad_paths(tmp_path: Path, capsys: p
     assert not (tmp_path / "far" / "drawing.npz").exists()
 
 
+def test_teach_cli_writes_a_recording_and_a_figure(tmp_path: Path) -> None:
+    from sim.teach import main
+
+    assert main(["--out", str(tmp_path), "--duration", "4"]) == 0
+    z = np.load(tmp_path / "teaching.npz")
+    np.testing.assert_allclose(np.diff(z["t"]), 0.02)
+    assert z["y"].shape == (len(z["t"]), 2)
+    assert (tmp_path / "teaching.png").read_bytes()[:4] == b"\x89PNG"
+    assert json.loads((tmp_path / "teaching.json").read_text())["max_distance_mm"] < 5.0
+
+
 # -- viewer support ---------------------------------------------------------------------------------
 def test_forward_kinematics_poses_every_shape_of_link_geometry(robot: DrawingRobot) -> None:
     q = robot.q_centre
@@ -329,6 +349,13 @@ def test_noiseless_teaching_follows_the_hand_closely(robot: DrawingRobot) -> Non
     hand = HandModel(lag_s=0.0, tremor_rms_m=0.0, drift_rms_m=0.0)
     rec = teach(robot, circle(0.10, 6.0, 50.0), 50.0, seed=0, hand=hand)
     assert rec.max_distance_mm < 1.5 and rec.noise_rms_mm < 0.1
+
+
+def test_teaching_refuses_a_hand_faster_than_a_person(robot: DrawingRobot) -> None:
+    with pytest.raises(PathError, match=r"hand_xy moves at [0-9.]+ m/s between samples \d+ and \d+"):
+        robot.teach(figure_eight(0.20, 0.10, 0.5, 50.0), rate_hz=50.0)
+    with pytest.raises(PathError, match="leaves the reachable drawing area"):
+        robot.teach(circle(0.10, 6.0, 50.0, centre_xy=(0.0, 0.3)), rate_hz=50.0)
 
 
 def test_partial_demonstration_must_start_and_end_on_the_drawn_path(robot: DrawingRobot) -> None:
