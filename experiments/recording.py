@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+from rerun.encodings import AbsoluteTimeRange
 from scipy.spatial.transform import Rotation
 
 if TYPE_CHECKING:
@@ -153,8 +154,11 @@ class _Writer:
             self.rec.log(path, arch, static=True)
 
     def scene(self) -> None:
-        """The static scene: z up, table and pedestal posed once."""
-        self.rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        """The static scene: table and pedestal posed once.
+
+        No ``ViewCoordinates`` at the root: it would mark the whole tree as a 3-D space, where a
+        2-D view does not show ``demos/``; the 3-D views get "z up" from their eye controls.
+        """
         fk = self.robot.forward_kinematics(self.robot.q_centre)
         for b in self.static:
             path = f"world/{_entity_name(b)}"
@@ -224,19 +228,26 @@ def _joint_colors() -> list[tuple[int, int, int]]:
     return [tuple(int(255 * c) for c in cmap(j)[:3]) for j in range(7)]
 
 
-def _blueprint(methods: list[str], forcing_names: list[str]) -> rrb.Blueprint:
-    """Default layout: per-phase 3-D tabs on the left; 2-D demos, joints, force and forcing on the right."""
+def _blueprint(methods: list[str], window_s: tuple[float, float], world_T_table: np.ndarray) -> rrb.Blueprint:
+    """Default layout: per-phase 3-D tabs on the left; 2-D demos, joints, force and forcing on the right.
+
+    The 3-D and 2-D views show data from the start up to the time cursor, so ink logged as
+    new points per frame accumulates; the time panel opens on ``time`` with the updated
+    window selected.
+    """
     accumulate = rrb.VisibleTimeRange(TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
                                       end=rrb.TimeRangeBoundary.cursor_relative())
+    table = world_T_table[:3, 3]
+    eye = rrb.EyeControls3D(position=table + np.array([1.1, -1.2, 0.8]), look_target=table * [0.6, 0.6, 1.0],
+                            eye_up=[0.0, 0.0, 1.0])
     phases = [f"production/{m}" for m in methods] + ["learning", "adaptation"]
     views3d = [
         rrb.Spatial3DView(name=f"3-D {p.split('/')[-1]}", origin="/", contents=["+ /world/**", f"+ /{p}/**"],
-                          time_ranges=accumulate)
+                          time_ranges=accumulate, eye_controls=eye)
         for p in phases
     ]
-    joints = [
-        rrb.TimeSeriesView(name=f"joints {m} (rad)", origin=f"production/{m}/joints") for m in methods
-    ]
+    joints = [rrb.TimeSeriesView(name=f"joints {m} (rad)", origin=f"production/{m}/joints") for m in methods]
+    window = AbsoluteTimeRange(min=int(round(window_s[0] * 1e9)), max=int(round(window_s[1] * 1e9)))
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Tabs(*views3d),
@@ -251,6 +262,7 @@ def _blueprint(methods: list[str], forcing_names: list[str]) -> rrb.Blueprint:
             ),
             column_shares=[3, 2],
         ),
+        rrb.TimePanel(timeline=TIMELINE, state="expanded", time_selection=window),
         collapse_panels=False,
     )
 
@@ -302,7 +314,7 @@ def write_recording(
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
     os.close(fd)
     try:
-        rec.save(tmp, default_blueprint=_blueprint(methods, list(forcing)))
+        rec.save(tmp, default_blueprint=_blueprint(methods, (w0, w1), robot.world_T_table))
         w = _Writer(rec, robot)
         w.scene()
         _log_teaching(w, "learning", learning, (40, 160, 60))

@@ -140,3 +140,61 @@ def test_writes_twice_in_one_process_and_refuses_bad_inputs(inputs, tmp_path):
     with pytest.raises(RecordingError, match="rollouts"):
         write_recording(tmp_path / "c.rrd", **bad)
     assert not (tmp_path / "c.rrd").exists()
+
+
+def test_default_blueprint_is_stored_with_the_recording(recording):
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(recording)
+    assert len(reader.recordings()) == 1
+    assert len(reader.blueprints()) == 1
+
+
+def test_capsules_are_centred_on_mujocos_geom_origin(recording, inputs):
+    """Rerun's capsule runs from z = 0 to its length; the logged one must span MuJoCo's centred capsule."""
+    from scipy.spatial.transform import Rotation
+
+    shapes = {g.name.split("/")[-1]: g for g in inputs["robot"].link_geometry() if g.type == "capsule"}
+    assert shapes
+    for name, g in shapes.items():
+        (rb,) = list(_batches(recording, f"/learning/robot/{name.split('_')[0]}/{name}", static=True))
+        start = np.array(rb.column("Capsules3D:translations").to_pylist()[0][0])
+        quat = np.array(rb.column("Capsules3D:quaternions").to_pylist()[0][0])
+        length = rb.column("Capsules3D:lengths").to_pylist()[0][0]
+        centre = start + Rotation.from_quat(quat).apply([0.0, 0.0, 0.5 * length])
+        np.testing.assert_allclose(centre, g.body_T_geom[:3, 3], atol=1e-6)
+        assert length == pytest.approx(2.0 * g.size[1], rel=1e-6)
+
+
+def _stretch(x: np.ndarray, n: int) -> np.ndarray:
+    return np.resize(x, (n,) + x.shape[1:])
+
+
+def test_ten_second_experiment_is_written_fast_and_small(inputs, tmp_path):
+    """Three 10-s productions and two 10-s demonstrations: <= 3 s wall, < 20 MB (data stretched from the 2-s run)."""
+    import dataclasses
+    import time
+
+    res = inputs["productions"]["dmp_batch"]
+    k, m = int(10.0 / 0.002), 10 * len(res.drawn) // 2
+    long_res = dataclasses.replace(
+        res, sim_t=np.arange(k) * 0.002, sim_q=_stretch(res.sim_q, k), sim_force_n=_stretch(res.sim_force_n, k),
+        drawn_t=np.linspace(0.0, 10.0, m), drawn=_stretch(res.drawn, m), force_n=_stretch(res.force_n, m),
+        commanded_t=np.arange(501) / RATE_HZ, commanded=_stretch(res.commanded, 501),
+    )
+    rec = inputs["learning"]
+    long_rec = dataclasses.replace(rec, t=np.arange(501) / RATE_HZ, q=_stretch(rec.q, 501), y=_stretch(rec.y, 501),
+                                   hand=_stretch(rec.hand, 501), intended=_stretch(rec.intended, 501))
+    t = np.arange(501) / RATE_HZ
+    demo = _stretch(inputs["demo"], 501)
+    f = np.column_stack([np.sin(t), np.cos(t)])
+    t0 = time.perf_counter()
+    out = write_recording(
+        tmp_path / "long.rrd", robot=inputs["robot"], learning=long_rec, adaptation=long_rec, demo_t=t, demo=demo,
+        adapted_t=t, adapted=demo, productions={m_: long_res for m_ in METHODS}, rollouts={m_: demo for m_ in METHODS},
+        forcing={n: (t, f) for n in ("target_update", "learned_update", "target_batch", "learned_batch")},
+        updated_window_s=(2.0, 4.0),
+    )
+    wall = time.perf_counter() - t0
+    assert wall <= 3.0, f"writing took {wall:.2f} s"
+    assert out.stat().st_size < 20e6
