@@ -17,7 +17,7 @@ the joint path is continuous. Arrays of samples are ``(P, D)``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -93,7 +93,13 @@ def solve_pose(
     Does not raise on non-convergence: the returned ``IKSolution`` says whether it converged.
     """
     opts = options or IKOptions()
-    target = base_T_target if isinstance(base_T_target, pin.SE3) else pin.SE3(np.asarray(base_T_target, float))
+    if isinstance(base_T_target, pin.SE3):
+        target = base_T_target
+    else:
+        T = np.asarray(base_T_target, dtype=float)
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)) or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-9):
+            raise SimError(f"base_T_target must be a finite 4x4 rigid transform (orthonormal rotation); got shape {T.shape}")
+        target = pin.SE3(T[:3, :3].copy(), T[:3, 3].copy())
     q = np.array(q_init, dtype=float)
     if q.shape != (N_JOINTS,) or not np.all(np.isfinite(q)):
         raise SimError(f"q_init must be 7 finite joint angles (rad); got shape {q.shape}")
@@ -157,7 +163,7 @@ def solve_path(
     q = np.asarray(q_init, dtype=float)
     for i, target in enumerate(T):
         # the first sample may start far away: allow more iterations there
-        o = opts if i else IKOptions(**{**opts.__dict__, "max_iter": max(opts.max_iter, 500)})
+        o = opts if i else replace(opts, max_iter=max(opts.max_iter, 500))
         # warm start: linear extrapolation of the last two solutions (a second-order guess)
         guess = 2.0 * q_path[i - 1] - q_path[i - 2] if i >= 2 else q
         sol = solve_pose(kin, target, guess, q_posture, o)

@@ -98,7 +98,7 @@ class ArmKinematics:
     def _check_q(self, q: np.ndarray, name: str = "q") -> np.ndarray:
         q = np.asarray(q, dtype=float)
         if q.shape != (N_JOINTS,) or not np.all(np.isfinite(q)):
-            raise SimError(f"{name} must be 7 finite joint angles (rad); got shape {q.shape}")
+            raise SimError(f"{name} must be 7 finite joint values; got shape {q.shape}")
         return q
 
     # -- kinematics -----------------------------------------------------------------
@@ -128,7 +128,10 @@ class ArmKinematics:
         return out
 
     def tip_pose_and_jacobian(self, q: np.ndarray) -> tuple[pin.SE3, np.ndarray]:
-        """``base_T_tip`` as ``pin.SE3`` and the 6x7 tip Jacobian in the tip's LOCAL frame."""
+        """``base_T_tip`` as ``pin.SE3`` and the 6x7 tip Jacobian in the tip's LOCAL frame.
+
+        The IK's inner loop: ``q`` is not validated here (callers have).
+        """
         pin.computeJointJacobians(self.model, self.data, q)
         base_T_tip = pin.updateFramePlacement(self.model, self.data, self.tip_frame_id)
         J = pin.getFrameJacobian(self.model, self.data, self.tip_frame_id, pin.ReferenceFrame.LOCAL)
@@ -141,4 +144,7 @@ class ArmKinematics:
 
     def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """RNEA: tau = M(q) a + C(q, v) v + g(q) (N m)."""
+        q = self._check_q(q)
+        v = self._check_q(v, "v")
+        a = self._check_q(a, "a")
         return pin.rnea(self.model, self.data, q, v, a).copy()

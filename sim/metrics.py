@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .errors import SimError
+
 __all__ = ["distance_to_polyline", "rms"]
 
 
@@ -23,6 +25,12 @@ def distance_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray
     """
     points = np.asarray(points, dtype=float)
     polyline = np.asarray(polyline, dtype=float)
+    if points.ndim != 2 or polyline.ndim != 2 or len(polyline) == 0 or (
+        points.size and points.shape[1] != polyline.shape[1]
+    ):
+        raise SimError(
+            f"points (M, D) and polyline (N >= 1, D) must be 2-D with the same D; got {points.shape}, {polyline.shape}"
+        )
     if points.size == 0:
         return np.zeros(0)
     if len(polyline) == 1:

@@ -223,6 +223,8 @@ class DrawingRobot:
     def base_T_tip_target(self, table_xyz: np.ndarray) -> np.ndarray:
         """Tip poses (N, 4, 4) in the base frame for tip positions (N, 3) in the table frame, pen down."""
         p = np.asarray(table_xyz, dtype=float)
+        if p.ndim != 2 or p.shape[1] != 3 or not np.all(np.isfinite(p)):
+            raise SimError(f"table_xyz must be a finite (N, 3) array in metres; got shape {p.shape}")
         T = np.zeros((len(p), 4, 4))
         T[:, :3, :3] = self.base_R_pen_down
         T[:, :3, 3] = p @ self.base_T_table[:3, :3].T + self.base_T_table[:3, 3]

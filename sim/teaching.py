@@ -23,7 +23,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -273,7 +273,7 @@ def teach_partial(
     seed: int | None = None,
     *,
     tol_m: float = 0.003,
-    **kwargs,
+    **kwargs: Any,
 ) -> TeachingRecord:
     """Teach a partial demonstration ``hand_xy`` (P, 2) that starts and ends on ``on_path_xy`` (N, 2).
 
