@@ -197,6 +197,7 @@ def run_case(mv: dict, fraction: float, location: str, repeats: int) -> tuple[di
         entry = {
             "mse": mse(y_mod, rep),
             "mse_segment": mse(y_mod[mask], rep[mask]),
+            "mse_outside_segment": mse(y_mod[~mask], rep[~mask]),
             "time_s": median_time(fn, repeats),
         }
         if name.startswith("update"):
@@ -372,6 +373,12 @@ def checks(rows: list[dict], bench: dict, quick: bool) -> dict:
         "inside_lsq_below_batch_dmp": all(
             r["methods"]["update_lsq"]["mse"] < r["methods"]["batch_dmp"]["mse"] for r in inside
         ),
+        "inside_cases_over_limit": [
+            {"movement": r["movement"], "n_kernels": r["n_kernels"], "fraction": r["fraction"],
+             "lsq_over_batch_dmpplus": r["lsq_over_batch_dmpplus"],
+             "paper_over_batch_dmpplus": r["methods"]["update_paper"]["mse"] / r["methods"]["batch_dmpplus"]["mse"]}
+            for r in inside if r["lsq_over_batch_dmpplus"] > MSE_RATIO_LIMIT
+        ],  # fmt: skip
         "mse_ratio_limit": MSE_RATIO_LIMIT,
         "bench_warm_over_refit": bench["warm_over_refit"],
         "bench_cold_over_refit": bench["cold_over_refit"],
@@ -442,7 +449,41 @@ def table_markdown(res: dict) -> str:
         f"{c['bench_warm_over_refit']:.3f} (limit {c['cost_ratio_limit']}): "
         f"{'ok' if c['bench_warm_within_limit'] else 'FAILED'}; cold / re-fit = {c['bench_cold_over_refit']:.3f}\n"
     )
+    text += observations(res)
     return text
+
+
+def _share_outside(row: dict, name: str) -> float:
+    """Fraction of a reproduction's summed squared error that lies outside the modified segment."""
+    e = row["methods"][name]
+    n_seg = row["segment_samples"]
+    n_out = row["n_samples"] - n_seg
+    total = e["mse"] * row["n_samples"]
+    return e["mse_outside_segment"] * n_out / total if total > 0 else 0.0
+
+
+def observations(res: dict) -> str:
+    """Measured remarks per segment location (ratios to batch DMP+, where the update's error lies)."""
+    lines = ["\n## Observations (measured)\n"]
+    for loc in LOCATIONS:
+        rows = [r for r in res["rows"] if r["location"] == loc]
+        lsq = [r["lsq_over_batch_dmpplus"] for r in rows]
+        paper = [r["methods"]["update_paper"]["mse"] / r["methods"]["batch_dmpplus"]["mse"] for r in rows]
+        below_dmp = sum(r["methods"]["update_lsq"]["mse"] < r["methods"]["batch_dmp"]["mse"] for r in rows)
+        outside = [_share_outside(r, "update_lsq") for r in rows]
+        lines.append(
+            f"- {loc}: MSE(update lsq) / MSE(batch DMP+) from {min(lsq):.3g} to {max(lsq):.3g} "
+            f"(paper variant {min(paper):.3g} to {max(paper):.3g}); update lsq below batch DMP in "
+            f"{below_dmp}/{len(rows)} cases; share of the update's squared error outside the segment "
+            f"{min(outside):.2f} to {max(outside):.2f}\n"
+        )
+    for c in res["checks"]["inside_cases_over_limit"]:
+        lines.append(
+            f"- over the {res['checks']['mse_ratio_limit']}x limit inside: {c['movement']} N = {c['n_kernels']}, "
+            f"{100 * c['fraction']:.0f} % segment: lsq {c['lsq_over_batch_dmpplus']:.3g}x, paper variant "
+            f"{c['paper_over_batch_dmpplus']:.3g}x batch DMP+\n"
+        )
+    return "".join(lines)
 
 
 def figure(path, res: dict, repros: dict) -> None:
@@ -473,12 +514,12 @@ def figure(path, res: dict, repros: dict) -> None:
         t = rep["t"]
         ax.plot(t, rep["y_mod"][:, 0] + 0.15 * j, "k", lw=4, alpha=0.25, label="modified" if j == 0 else None)
         ax.plot(t, rep["y"][:, 0] + 0.15 * j, color="0.6", lw=1, label="learned" if j == 0 else None)
-        for name in ("update_lsq", "update_paper", "batch_dmp"):
+        ax.text(0.02, rep["y_mod"][0, 0] + 0.15 * j + 0.03, loc, fontsize=8)
+        for name in METHODS:
             col, ls, lab = styles[name]
             ax.plot(t, rep[name][:, 0] + 0.15 * j, color=col, ls=ls, lw=1.2, label=lab if j == 0 else None)
-    ax.set(title="b: minimum jerk, N = 20, 25 % segment inside / start / end (offset 0.15 each)",
-           xlabel="t [s]", ylabel="y (offset)")  # fmt: skip
-    ax.legend(fontsize=7)
+    ax.set(title="b: minimum jerk, N = 20, 25 % segments (offset 0.15 each)", xlabel="t [s]", ylabel="y (offset)")
+    ax.legend(fontsize=7, loc="lower right")
 
     ax = fig.add_subplot(gs[0, 2])
     rows = [r for r in res["rows"] if r["movement"] == "figure_eight"]
@@ -494,8 +535,8 @@ def figure(path, res: dict, repros: dict) -> None:
         ax.axvline(x, color="0.85", lw=0.6, zorder=0)
     ax.set_yticks(range(len(rows)), [f"{r['location']} {100 * r['fraction']:.0f} %" for r in rows], fontsize=7)
     ax.set(xlim=(-0.2, 11.8), xlabel="t [s] (grey: kernel centres)",
-           title="c: figure eight N = 30, kernel range re-learned by the update")  # fmt: skip
-    ax.legend(fontsize=7, loc="upper center")
+           title="c: eight, N = 30: samples re-learned")  # fmt: skip
+    ax.legend(fontsize=7, loc="lower right")
 
     ax = fig.add_subplot(gs[1, :])
     labels = [f"{r['movement'][:3]} N{r['n_kernels']}\n{r['location']} {100 * r['fraction']:.0f}%" for r in res["rows"]]
