@@ -163,7 +163,8 @@ class _Writer:
         for b in self.static:
             path = f"world/{_entity_name(b)}"
             T = fk[b]
-            self.rec.log(path, rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]), static=True)
+            quat = Rotation.from_matrix(T[:3, :3]).as_quat()
+            self.rec.log(path, rr.Transform3D(translation=T[:3, 3], quaternion=quat), static=True)
             self.shapes_static(path, self.shapes[b])
 
     def arm(self, root: str, t: np.ndarray, q: np.ndarray) -> None:
@@ -210,6 +211,7 @@ class _Writer:
                                            colors=[color]), static=True)
 
     def line2d(self, path: str, xy: np.ndarray, color: tuple[int, ...], label: str | None = None) -> None:
+        """A static 2-D line strip for table-frame points ``xy`` (P, 2)."""
         self.rec.log(path, rr.LineStrips2D([np.asarray(xy, dtype=float)], radii=[LINE_RADIUS_M], colors=[color],
                                            labels=[label] if label else None), static=True)
 
@@ -329,6 +331,9 @@ def write_recording(
                 w.scalars(f"forcing/{name}/{axis}", ft, np.asarray(f)[:, k], f"{name} {axis}", shade)
         rec.flush()
         rec.disconnect()
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it owner-only; the recording is an ordinary output
         os.replace(tmp, out)
     except BaseException:
         if os.path.exists(tmp):

@@ -1,4 +1,4 @@
-"""The Rerun recording of the experiment: one file, phases apart, ink logged once, the arm where the simulation had it."""
+"""The Rerun recording: one file, phases apart, ink logged once, the arm where the simulation had it."""
 
 import os
 
