@@ -33,9 +33,26 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[Any], None], *, 
     return path
 
 
+def _strict(obj: Any) -> Any:
+    """JSON-safe copy: numpy scalars to Python, non-finite floats to None (strict JSON has no NaN)."""
+    if isinstance(obj, dict):
+        return {str(k): _strict(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_strict(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _strict(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if np.isfinite(obj) else None
+    return obj
+
+
 def write_json_atomic(path: str | os.PathLike[str], obj: Any) -> Path:
-    """Write ``obj`` as indented JSON, atomically."""
-    text = json.dumps(obj, indent=2, sort_keys=True)
+    """Write ``obj`` as indented strict JSON (NaN/inf become null), atomically."""
+    text = json.dumps(_strict(obj), indent=2, sort_keys=True, allow_nan=False)
     return atomic_write(path, lambda f: f.write(text + "\n"), binary=False)
 
 

@@ -14,7 +14,6 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -54,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
         robot = DrawingRobot(control=args.control)
         res = robot.draw(path_xy, rate_hz=args.rate)
         npz, js = res.save(args.out)
-        print(json.dumps(res.metrics(), indent=2, sort_keys=True))
+        print(js.read_text().rstrip())
         print(f"wrote {npz} and {js}")
         if args.png:
             from .render import render_snapshot

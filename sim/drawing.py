@@ -37,6 +37,8 @@ __all__ = ["DrawingResult", "draw", "StepLog", "simulate_joint_trajectory"]
 
 #: a joint velocity above this multiple of the iiwa's speed limit means the simulation ran away
 RUNAWAY_SPEED_FACTOR = 5.0
+#: contact fraction below which a drawing carries a note
+CONTACT_FRACTION_OK = 0.99
 #: how often (steps) the state is checked for NaN and runaway velocities
 CHECK_EVERY = 25
 
@@ -370,6 +372,11 @@ def draw(robot: "DrawingRobot", path_xy: np.ndarray, rate_hz: float = 50.0) -> D
     limits = robot.kin.effort_limit
     ratio = float(np.max(np.abs(log.sim_tau) / limits))
     notes = []
+    if not contact_fraction >= CONTACT_FRACTION_OK:
+        notes.append(
+            f"the pen touched the table during only {100 * contact_fraction:.1f} % of the pen-down time "
+            f"(expected >= {100 * CONTACT_FRACTION_OK:.0f} %)"
+        )
     exceeded = ratio > 1.0
     if exceeded:
         j, k = np.unravel_index(np.argmax(np.abs(log.sim_tau) / limits), log.sim_tau.shape)[::-1]
@@ -379,7 +386,7 @@ def draw(robot: "DrawingRobot", path_xy: np.ndarray, rate_hz: float = 50.0) -> D
         )
         if robot.strict_torque:
             raise TorqueLimitError(msg)
-        warnings.warn(msg, RuntimeWarning, stacklevel=2)
+        warnings.warn(msg, RuntimeWarning, stacklevel=3)
         notes.append(msg)
     wall = time.perf_counter() - wall0
     sim_duration = K * robot.dt

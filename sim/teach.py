@@ -14,7 +14,6 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -100,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
                          intended=rec.intended, hand=rec.hand)
         write_json_atomic(out / "teaching.json", rec.metrics())
         png = plot_teaching(rec, out / "teaching.png")
-        print(json.dumps(rec.metrics(), indent=2, sort_keys=True))
+        print((out / "teaching.json").read_text().rstrip())
         print(f"wrote {out / 'teaching.npz'}, {out / 'teaching.json'} and {png}")
     except SimError as exc:
         print(f"error: {exc}", file=sys.stderr)
