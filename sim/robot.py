@@ -324,7 +324,7 @@ class DrawingRobot:
         q = np.asarray(q, dtype=float)
         if q.shape != (N_JOINTS,) or not np.all(np.isfinite(q)):
             raise SimError(f"q must be 7 finite joint angles (rad); got shape {q.shape}")
-        if not -0.010 <= tip_slide_m <= 0.0:
+        if not -0.011 <= tip_slide_m <= 0.001:  # 10 mm travel, plus the soft stops' give
             raise SimError(f"tip_slide_m must be in [-0.010, 0] m (the refill's travel); got {tip_slide_m}")
         m = self.model
         if not hasattr(self, "_scratch"):
@@ -338,6 +338,42 @@ class DrawingRobot:
             for b in range(m.nbody)
             if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b)
         }
+
+    def poses_over_time(
+        self, q_path: np.ndarray, slide_path_m: np.ndarray | None = None, bodies: list[str] | None = None
+    ) -> dict[str, np.ndarray]:
+        """``world_T_body`` (K, 4, 4) of the moving bodies for joint samples ``q_path`` (K, 7).
+
+        ``slide_path_m`` (K,) is the refill's slide (``DrawingResult.sim_slide_m``); ``bodies``
+        defaults to every body that carries a shape in ``link_geometry(include_static=False)``.
+        """
+        q_path = np.asarray(q_path, dtype=float)
+        if q_path.ndim != 2 or q_path.shape[1] != N_JOINTS or not np.all(np.isfinite(q_path)):
+            raise SimError(f"q_path must be a finite (K, 7) array; got shape {q_path.shape}")
+        K = len(q_path)
+        slide = np.zeros(K) if slide_path_m is None else np.asarray(slide_path_m, dtype=float)
+        if slide.shape != (K,) or not np.all(np.isfinite(slide)):
+            raise SimError(f"slide_path_m must be a finite ({K},) array; got shape {slide.shape}")
+        m = self.model
+        names = bodies if bodies is not None else sorted({g.body for g in self.link_geometry(include_static=False)})
+        ids = []
+        for name in names:
+            b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+            if b < 0:
+                raise SimError(f"no body named {name!r} in the scene")
+            ids.append(b)
+        if not hasattr(self, "_scratch"):
+            self._scratch = mujoco.MjData(m)
+        d = self._scratch
+        out = np.zeros((len(ids), K, 4, 4))
+        out[:, :, 3, 3] = 1.0
+        for k in range(K):
+            d.qpos[:N_JOINTS] = q_path[k]
+            d.qpos[self.slide_qpos] = slide[k]
+            mujoco.mj_kinematics(m, d)
+            out[:, k, :3, :3] = d.xmat[ids].reshape(-1, 3, 3)
+            out[:, k, :3, 3] = d.xpos[ids]
+        return dict(zip(names, out))
 
     def draw(self, path_xy: np.ndarray, rate_hz: float = 50.0) -> "DrawingResult":
         """Draw ``path_xy`` (P, 2) m in the table's drawing frame, sampled at ``rate_hz``; see ``sim.drawing.draw``."""

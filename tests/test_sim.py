@@ -304,6 +304,16 @@ def test_forward_kinematics_poses_every_shape_of_link_geometry(robot: DrawingRob
     np.testing.assert_allclose(world_T_tip[:3, 3], (robot.world_T_base @ robot.kin.base_T_tip(q))[:3, 3], atol=1e-9)
 
 
+def test_poses_over_time_match_forward_kinematics(robot: DrawingRobot, circle_result) -> None:
+    idx = np.arange(0, len(circle_result.sim_t), 500)
+    poses = robot.poses_over_time(circle_result.sim_q[idx], circle_result.sim_slide_m[idx])
+    assert "iiwa/link7" in poses and "iiwa/pen/refill" in poses
+    for j, k in enumerate(idx):
+        single = robot.forward_kinematics(circle_result.sim_q[k], tip_slide_m=float(circle_result.sim_slide_m[k]))
+        for name, T in poses.items():
+            np.testing.assert_allclose(T[j], single[name], atol=1e-12)
+
+
 def test_render_snapshot_writes_a_png_or_skips_clearly(robot: DrawingRobot, tmp_path: Path) -> None:
     from sim.errors import RenderingUnavailableError
     from sim.render import render_snapshot
