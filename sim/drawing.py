@@ -33,7 +33,7 @@ from .trajectory import check_in_area, plan_pen_path, validate_path
 if TYPE_CHECKING:
     from .robot import DrawingRobot
 
-__all__ = ["DrawingResult", "draw", "StepLog", "simulate_joint_trajectory"]
+__all__ = ["DrawingResult", "draw", "StepLog", "simulate_joint_trajectory", "servo_ctrl", "check_step_state"]
 
 #: a joint velocity above this multiple of the iiwa's speed limit means the simulation ran away
 RUNAWAY_SPEED_FACTOR = 5.0
@@ -58,7 +58,8 @@ class StepLog:
     wall_s: float
 
 
-def _check_state(robot: "DrawingRobot", k: int, t: float) -> None:
+def check_step_state(robot: "DrawingRobot", k: int, t: float) -> None:
+    """Raise ``UnstableSimulationError`` if the live state (after step ``k``, time ``t``) is NaN or runs away."""
     d = robot.data
     qv = d.qvel[:N_JOINTS]
     bad_acc = d.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number
@@ -242,7 +243,7 @@ def _simulate_stepwise(
                         c_f.append(f6[0])
                         sim_force[k] += f6[0]
         if k % CHECK_EVERY == 0 or k == K - 1:
-            _check_state(robot, k, t0 + (k + 1) * dt)
+            check_step_state(robot, k, t0 + (k + 1) * dt)
     wall = time.perf_counter() - wall0
     return StepLog(
         sim_t=t0 + np.arange(K) * dt,

@@ -104,6 +104,8 @@ def solve_pose(
     if q.shape != (N_JOINTS,) or not np.all(np.isfinite(q)):
         raise SimError(f"q_init must be 7 finite joint angles (rad); got shape {q.shape}")
     q_post = kin.home_pose if q_posture is None else np.asarray(q_posture, dtype=float)
+    if q_post.shape != (N_JOINTS,) or not np.all(np.isfinite(q_post)):
+        raise SimError(f"q_posture must be 7 finite joint angles (rad); got shape {q_post.shape}")
     lo = kin.lower + opts.limit_margin_rad
     hi = kin.upper - opts.limit_margin_rad
     np.clip(q, lo, hi, out=q)

@@ -30,7 +30,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.signal import butter, lfilter, sosfiltfilt
 
-from .drawing import _check_state
+from .drawing import check_step_state
 from .errors import PathError, SimError
 from .kinematics import N_JOINTS
 from .metrics import distance_to_polyline
@@ -228,7 +228,7 @@ def teach(
             if j >= 0 and j % steps_per_record == 0 and j // steps_per_record < n_rec:
                 q_rec[j // steps_per_record] = d.qpos[:N_JOINTS]
             if k % 25 == 0 or k == n_steps - 1:
-                _check_state(robot, k, float(t_sim[k]))
+                check_step_state(robot, k, float(t_sim[k]))
         xfrc[pen] = 0.0
     finally:
         robot.set_control(previous_mode)
