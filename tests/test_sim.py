@@ -240,6 +240,13 @@ def test_an_unstable_simulation_is_reported_not_returned() -> None:
         r.draw(circle(0.10, 8.0, 50.0))
 
 
+def test_an_unstable_computed_torque_loop_is_reported() -> None:
+    r = DrawingRobot(control="computed_torque")
+    r.ct_omega = 5000.0  # omega * dt = 10: the explicit feedback loop diverges
+    with pytest.raises(UnstableSimulationError, match=r"unstable at step \d+|ran away at step \d+"):
+        r.draw(circle(0.10, 8.0, 50.0))
+
+
 def test_torques_beyond_the_limits_are_reported_and_can_be_fatal() -> None:
     r = DrawingRobot()
     r.kin.effort_limit = r.kin.effort_limit * 0.01  # pretend a much weaker arm
