@@ -21,6 +21,8 @@ FORMAT = "dmpplus-model"
 VERSION = 1
 _ARRAYS = ("centers", "widths", "weights", "biases", "start", "goal", "z0")
 _SCALARS = {"t0": float, "dt": float, "duration": float, "n_samples": int, "one_dim": bool}
+#: Written only when present: what an update adds.
+_OPTIONAL = {"updated_kernels": np.int64, "spring_offset": float}
 
 
 def atomic_write_text(path, text: str) -> None:
@@ -48,9 +50,9 @@ def model_to_dict(model) -> dict[str, Any]:
         state[k] = None if s.get(k) is None else s[k].tolist()
     for k, typ in _SCALARS.items():
         state[k] = typ(s[k])
-    for k, val in s.items():  # extras added by update(): arrays of indices etc.
-        if k not in state:
-            state[k] = val.tolist() if isinstance(val, np.ndarray) else val
+    for k in _OPTIONAL:
+        if s.get(k) is not None:
+            state[k] = np.asarray(s[k]).tolist()
     return {"format": FORMAT, "version": VERSION, "kind": model.kind, "params": model._hyper(), "state": state}
 
 
@@ -81,9 +83,9 @@ def model_from_dict(data: Any, source: str, expected=None):
             state[k] = None if raw[k] is None else np.asarray(raw[k], dtype=float)
         for k, typ in _SCALARS.items():
             state[k] = typ(raw[k])
-        for k, val in raw.items():
-            if k not in state:
-                state[k] = np.asarray(val, dtype=np.int64) if isinstance(val, list) else val
+        for k, typ in _OPTIONAL.items():
+            if raw.get(k) is not None:
+                state[k] = np.asarray(raw[k], dtype=typ)
     except (KeyError, TypeError, ValueError) as exc:
         raise DMPError(f"{source} is a corrupted {kind} model file: {type(exc).__name__}: {exc}") from None
     n = state["centers"].shape

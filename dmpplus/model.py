@@ -146,6 +146,25 @@ class _MovementPrimitive:
 
         return partial_fit(self, t_chunk, y_chunk, duration=duration, goal=goal, forgetting=forgetting)
 
+    @property
+    def phase_end(self) -> float:
+        """Phase at the end of the movement, ``exp(-alpha_x)`` (``t = tau``)."""
+        return float(np.exp(-self.alpha_x))
+
+    def _drive(self, x: np.ndarray, s: dict[str, Any]) -> np.ndarray:
+        """What drives eq. (1) at phase ``x``: the forcing term, plus the attractor offset of a moved goal.
+
+        An update that moves the goal keeps the attractor the kernels were learned against while
+        the movement runs (``x >= phase_end``) and switches to the new goal after it; in the
+        Euler recursion, an attractor ``g + o`` is the goal ``g`` plus a forcing term
+        ``alpha_z beta_z o``. Without a moved goal this is the forcing term alone.
+        """
+        f = self._forcing(x, s)
+        offset = s.get("spring_offset")
+        if offset is not None:
+            f += (self.alpha_z * self.beta_z) * (x >= self.phase_end * (1.0 - 1e-9))[:, None] * offset
+        return f
+
     # ------------------------------------------------------------------ kernels (overridden)
     def _basis(self, x: np.ndarray, centers: np.ndarray, widths: np.ndarray) -> np.ndarray:
         raise NotImplementedError
@@ -205,7 +224,7 @@ class _MovementPrimitive:
         if self._reproduction is None:
             s = self._state
             x = phase(np.arange(s["n_samples"]) * s["dt"], s["duration"], self.alpha_x)
-            f = self._forcing(x, s)
+            f = self._drive(x, s)
             self._reproduction = integrate(
                 f, s["start"], s["z0"], s["goal"], s["dt"] / s["duration"], self.alpha_z, self.beta_z, s["n_samples"]
             )
@@ -278,7 +297,7 @@ class _MovementPrimitive:
         tau = float(t[-1] - t[0]) if duration is None else v.positive_float(duration, "duration")
         y0, g, z0 = self._endpoints(s, start, goal, start_velocity)
         x = phase(t - t[0], tau, self.alpha_x)
-        f = self._forcing(x, s)
+        f = self._drive(x, s)
         if v.is_uniform(t):
             step = (t[-1] - t[0]) / (t.shape[0] - 1) / tau
             y = integrate(f, y0, z0, g, step, self.alpha_z, self.beta_z, t.shape[0])
@@ -341,7 +360,7 @@ class DMPStepper:
     def step(self, dt: float, coupling=None) -> np.ndarray:
         dt = v.positive_float(dt, "dt")
         c = 0.0 if coupling is None else v.point(coupling, self.y.shape[0], "coupling")
-        f = self._model._forcing(np.array([self.phase]), self._s)[0]
+        f = self._model._drive(np.array([self.phase]), self._s)[0]
         self.y, self.z = euler_step(
             self.y, self.z, f, self.goal, dt / self.duration, self._model.alpha_z, self._model.beta_z, c
         )
@@ -440,11 +459,6 @@ class DMPPlus(_MovementPrimitive):
     def theta(self) -> np.ndarray:
         """Truncation radii of eq. (12), ``(N,)``."""
         return truncation_radius(self.widths, self.truncation)
-
-    @property
-    def phase_end(self) -> float:
-        """Phase at the end of the movement, ``exp(-alpha_x)``; the forcing term is 0 below it."""
-        return float(np.exp(-self.alpha_x))
 
     def _basis(self, x, centers, widths):
         psi = truncated_basis(x, centers, widths, self.truncation)

@@ -22,8 +22,12 @@ How an update proceeds (``model.update(t_seg, y_seg)``):
    only (``blend=0`` gives the paper's bare splice). Keep the blend short: inside it the target
    is a mix of the old path and the new one, so a long blend departs from the demonstration
    wherever the two differ in timing (on the figure-eight experiment: MSE 3.3e-7 m^2 at 2 %,
-   5.2e-7 at 0, 2.3e-6 at 10 %, against 5.2e-7 for a batch re-fit). A segment that reaches the end of the movement
-   moves the goal to its last point; one that starts at the beginning moves the start.
+   5.2e-7 at 0, 2.3e-6 at 10 %, against 5.2e-7 for a batch re-fit).
+   A segment that starts at the beginning moves the start. One that reaches the end moves the
+   goal to its last point: the attractor the untouched kernels were learned against stays in
+   force while the movement runs, and the new goal takes over after it (``spring_offset`` in
+   the model's state; see ``_drive`` in :mod:`dmpplus.model`), so the movement before the
+   segment is not disturbed by the moved goal.
 3. **Kernel range** (lines 1-4). The kernels whose truncated windows ``|x - c_i| <= theta_i``
    intersect the segment's phase interval ``[x(m), x(l)]`` are ``i_min..i_max``; the samples they
    model span ``[c_imax - theta_imax, c_imin + theta_imin]`` in phase.
@@ -209,6 +213,9 @@ def update(
     z = repro.copy()
     z[k_l : k_m + 1] = spliced
     start = z[0].copy() if at_start else s["start"]
+    # The kernels were learned against the attractor that acts during the movement; a segment that
+    # reaches the end keeps that attractor for the movement and moves only the final goal.
+    spring = s["goal"] + s.get("spring_offset", 0.0)
     goal = z[-1].copy() if at_end else s["goal"]
 
     # Algorithm 1, lines 1-2: kernels whose windows meet [x(m), x(l)].
@@ -243,11 +250,13 @@ def update(
         i_max_now = i_min + n_range - 1
         lo, hi = range_samples(c, h)
         seg_z = z[lo : hi + 3]
-        f, z0 = forcing_targets(seg_z, dt, tau, goal, model.alpha_z, model.beta_z)
+        f, z0 = forcing_targets(seg_z, dt, tau, spring, model.alpha_z, model.beta_z)
         _relearn(model, s, c, h, wts, bs, i_min, i_max_now, x_grid[lo : hi + 1], f, method, ridge)
         new = type(model)(**model.get_params())
         state = dict(s)
         state.update(centers=c, widths=h, weights=wts, biases=bs, start=start, goal=goal)
+        if at_end or "spring_offset" in s:
+            state["spring_offset"] = spring - goal
         if at_start:
             state["z0"] = tau * (z[1] - z[0]) / dt
         state["updated_kernels"] = np.arange(i_min, i_max_now + 1)
