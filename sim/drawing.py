@@ -25,6 +25,7 @@ import pinocchio as pin
 from scipy.interpolate import CubicSpline
 
 from ._io import write_json_atomic, write_npz_atomic
+from .control import servo_ctrl
 from .errors import PathError, SimError, TorqueLimitError, UnstableSimulationError
 from .kinematics import N_JOINTS
 from .metrics import distance_to_polyline, rms
@@ -33,7 +34,7 @@ from .trajectory import check_in_area, plan_pen_path, validate_path
 if TYPE_CHECKING:
     from .robot import DrawingRobot
 
-__all__ = ["DrawingResult", "draw", "StepLog", "simulate_joint_trajectory", "servo_ctrl", "check_step_state"]
+__all__ = ["DrawingResult", "draw", "StepLog", "simulate_joint_trajectory", "check_step_state"]
 
 #: a joint velocity above this multiple of the iiwa's speed limit means the simulation ran away
 RUNAWAY_SPEED_FACTOR = 5.0
@@ -90,7 +91,8 @@ def simulate_joint_trajectory(
 ) -> StepLog:
     """Track the joint trajectory (K, 7) sampled every ``robot.dt`` from ``t0``; record contacts.
 
-    Servo mode: ``ctrl = q_d + (kv / kp) qdot_d`` (velocity feed-forward), gravity
+    Servo mode: ``ctrl = q_d + (kv / kp) qdot_d`` (velocity feed-forward; see
+    ``sim.control`` for the other feed-forwards), gravity
     compensation by MuJoCo's gravcomp routed through the actuators; open loop, so
     it runs inside ``mujoco.rollout`` (C loop, sensors read back) unless
     ``use_rollout`` is false. Computed-torque mode, stepped from Python:
@@ -105,26 +107,6 @@ def simulate_joint_trajectory(
     if robot._mode == "servo" and use_rollout:
         return _simulate_servo_rollout(robot, t0, servo_ctrl(robot, q_d, qd_d, qdd_d))
     return _simulate_stepwise(robot, t0, q_d, qd_d, qdd_d)
-
-
-def servo_ctrl(robot: "DrawingRobot", q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray) -> np.ndarray:
-    """Position-servo set points (K, 7) for the desired joint trajectory.
-
-    The servo applies ``kp (ctrl - q) - kv qdot``; with ``ctrl = q_d + (kv / kp) qdot_d``
-    that is ``kp (q_d - q) + kv (qdot_d - qdot)``: velocity feed-forward. With
-    ``robot.servo_feedforward == "inverse_dynamics"`` the set point also carries
-    the torque ``M(q_d) qddot_d + C(q_d, qdot_d) qdot_d`` (RNEA minus gravity,
-    which gravcomp supplies), divided by kp.
-    """
-    ctrl = q_d + (robot.kv / robot.kp) * qd_d
-    if robot.servo_feedforward == "inverse_dynamics":
-        K = len(q_d)
-        idx = np.unique(np.r_[np.arange(0, K, 5), K - 1])  # smooth: every 10 ms is plenty
-        kin = robot.kin
-        tau = np.array([kin.inverse_dynamics(q_d[k], qd_d[k], qdd_d[k]) - kin.gravity(q_d[k]) for k in idx])
-        steps = np.arange(K)
-        ctrl += np.column_stack([np.interp(steps, idx, tau[:, j]) for j in range(N_JOINTS)]) / robot.kp
-    return ctrl
 
 
 def _simulate_servo_rollout(robot: "DrawingRobot", t0: float, ctrl: np.ndarray) -> StepLog:
@@ -354,6 +336,8 @@ def draw(robot: "DrawingRobot", path_xy: np.ndarray, rate_hz: float = 50.0) -> D
             f"path is too fast for the iiwa: joint{j + 1} would need {vmax[j]:.2f} rad/s at t = {t_cmd[k]:.2f} s; "
             f"expected <= {robot.kin.velocity_limit[j]:.2f} rad/s. Slow the path down (lower speed or higher duration)."
         )
+    if robot._mode == "servo" and robot.servo_feedforward == "contact":
+        robot.pen_force_n  # calibrate before the state is set up for this drawing
     robot.reset(q_plan[0])
     log = simulate_joint_trajectory(robot, float(t_cmd[0]), q_d, qd_d, qdd_d, use_rollout=robot.use_rollout)
 

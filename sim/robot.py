@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 from dm_control import mjcf
 
+from .control import SERVO_FEEDFORWARDS
 from .errors import SimError
 from .ik import IKOptions, solve_path, solve_pose
 from .kinematics import N_JOINTS, ArmKinematics
@@ -32,7 +33,6 @@ if TYPE_CHECKING:
 __all__ = ["DrawingRobot", "CONTROL_MODES", "GeomShape"]
 
 CONTROL_MODES = ("servo", "computed_torque")
-SERVO_FEEDFORWARDS = ("velocity", "inverse_dynamics")
 
 #: rectangle of the drawing frame that the pen can reach comfortably (half extents, m)
 DRAWING_AREA_HALF_M = (0.14, 0.20)
@@ -96,8 +96,9 @@ class DrawingRobot:
     ct_natural_freq_rad_s:
         Natural frequency omega of the computed-torque error dynamics (Kp = omega^2, Kd = 2 omega).
     servo_feedforward:
-        ``"velocity"`` (default: ``ctrl = q_d + (kv / kp) qdot_d``) or ``"inverse_dynamics"``
-        (also the RNEA inertial torque of the desired motion, divided by kp).
+        ``"velocity"`` (default: ``ctrl = q_d + (kv / kp) qdot_d``), ``"inverse_dynamics"``
+        (also the RNEA inertial torque of the desired motion) or ``"contact"`` (also the
+        torque holding the expected pen contact, calibrated once); see ``sim.control``.
     strict_torque:
         Raise ``TorqueLimitError`` when a torque exceeds the iiwa's limit, instead of
         reporting it in the result.
@@ -272,6 +273,15 @@ class DrawingRobot:
         else:
             raise SimError(f"control must be one of {CONTROL_MODES + ('compliant',)}; got {control!r}")
         self._mode = control
+
+    @property
+    def pen_force_n(self) -> float:
+        """Steady pen force at the plan's press depth, calibrated on first use (for the contact feed-forward)."""
+        if getattr(self, "_pen_force_n", None) is None:
+            from .control import calibrate_pen_force
+
+            self._pen_force_n = calibrate_pen_force(self)
+        return self._pen_force_n
 
     #: servo drawings run open loop inside ``mujoco.rollout`` (False: the same steps from Python)
     use_rollout = True

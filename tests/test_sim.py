@@ -159,6 +159,15 @@ def test_inverse_dynamics_feedforward_draws_at_least_as_well() -> None:
     assert res.contact_fraction >= 0.99 and res.shape_rms_mm <= 0.5 and res.drawn_rms_mm <= 1.0
 
 
+def test_pen_contact_feedforward_removes_the_press_deflection(eight_result) -> None:
+    r = DrawingRobot(servo_feedforward="contact")
+    assert 3.0 < r.pen_force_n < 7.0
+    res = r.draw(figure_eight(0.20, 0.10, 10.0, 50.0))
+    assert res.contact_fraction >= 0.99 and res.max_torque_ratio <= 1.0
+    assert res.drawn_rms_mm < 0.25 * eight_result.drawn_rms_mm
+    assert res.shape_rms_mm < 0.25 * eight_result.shape_rms_mm
+
+
 def test_drawing_result_is_on_the_path_clock_with_consistent_shapes(eight_result) -> None:
     res = eight_result
     P, M, K = len(res.commanded), len(res.drawn), len(res.sim_t)

@@ -1,0 +1,132 @@
+"""Servo set points: velocity, inverse-dynamics and pen-contact feed-forward.
+
+MuJoCo's position servo applies ``tau = kp (ctrl - q) - kv qdot`` (plus gravity
+compensation by gravcomp). A feed-forward torque ``tau_ff`` rides on the set
+point as ``ctrl = q_d + (kv / kp) qdot_d + tau_ff / kp``, which gives
+
+    tau = kp (q_d - q) + kv (qdot_d - qdot) + tau_ff.
+
+Feed-forward modes (``DrawingRobot(servo_feedforward=...)``):
+
+- ``"velocity"``: tau_ff = 0 (the default).
+- ``"inverse_dynamics"``: tau_ff = M(q_d) qddot_d + C(q_d, qdot_d) qdot_d (RNEA minus gravity).
+- ``"contact"``: the above plus the torque that holds the expected pen contact,
+  tau_c = -J_tip(q_d)^T F_ext, F_ext = f_n n - mu f_n tanh(|v| / v0) v / |v|
+  (the table pushing the tip up along its normal n and dragging it against its
+  sliding velocity v). f_n is calibrated once by pressing the pen on the table
+  at the drawing centre; mu is the tip/table friction of the model.
+
+Arrays of samples are ``(K, 7)``.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from .errors import SimError
+from .kinematics import N_JOINTS
+
+if TYPE_CHECKING:
+    from .robot import DrawingRobot
+
+__all__ = ["SERVO_FEEDFORWARDS", "servo_ctrl", "pen_contact_torques", "calibrate_pen_force"]
+
+SERVO_FEEDFORWARDS = ("velocity", "inverse_dynamics", "contact")
+#: feed-forward torques are computed every this many simulation steps and interpolated
+FF_STRIDE = 5
+#: sliding speed (m/s) below which the expected friction fades out (tanh)
+FRICTION_SPEED_M_S = 0.002
+
+
+def _interp_rows(idx: np.ndarray, values: np.ndarray, K: int) -> np.ndarray:
+    steps = np.arange(K)
+    return np.column_stack([np.interp(steps, idx, values[:, j]) for j in range(values.shape[1])])
+
+
+def pen_contact_torques(
+    robot: "DrawingRobot", q_d: np.ndarray, qd_d: np.ndarray, pen_force_n: float
+) -> np.ndarray:
+    """Joint torques (K, 7) that hold the expected pen contact along the desired motion (see module doc)."""
+    kin = robot.kin
+    mdl, dat, fid = kin.model, kin.data, kin.tip_frame_id
+    table_T_base = np.linalg.inv(robot.base_T_table)
+    n_up = robot.base_T_table[:3, 2]
+    depth_full = robot.pen_plan.press_depth_m
+    mu = float(max(robot.model.geom_friction[robot.tip_geom, 0], robot.model.geom_friction[robot.table_geom, 0]))
+    tau = np.zeros((len(q_d), N_JOINTS))
+    for k, (q, qd) in enumerate(zip(q_d, qd_d)):
+        pin.computeJointJacobians(mdl, dat, q)
+        p = pin.updateFramePlacement(mdl, dat, fid).translation
+        depth = -(table_T_base[2, :3] @ p + table_T_base[2, 3])
+        if depth <= 0.0:
+            continue
+        J = pin.getFrameJacobian(mdl, dat, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        f_n = pen_force_n * min(depth / depth_full, 1.0)
+        v = J @ qd
+        v -= (v @ n_up) * n_up
+        speed = float(np.sqrt(v @ v))
+        F_ext = f_n * n_up
+        if speed > 1e-9:
+            F_ext -= (mu * f_n * np.tanh(speed / FRICTION_SPEED_M_S) / speed) * v
+        tau[k] = -J.T @ F_ext
+    return tau
+
+
+def servo_ctrl(robot: "DrawingRobot", q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray) -> np.ndarray:
+    """Position-servo set points (K, 7) for the desired joint trajectory, with ``robot.servo_feedforward``."""
+    mode = robot.servo_feedforward
+    if mode not in SERVO_FEEDFORWARDS:
+        raise SimError(f"servo_feedforward must be one of {SERVO_FEEDFORWARDS}; got {mode!r}")
+    ctrl = q_d + (robot.kv / robot.kp) * qd_d
+    if mode == "velocity":
+        return ctrl
+    K = len(q_d)
+    idx = np.unique(np.r_[np.arange(0, K, FF_STRIDE), K - 1])
+    kin = robot.kin
+    tau = np.array([kin.inverse_dynamics(q_d[k], qd_d[k], qdd_d[k]) - kin.gravity(q_d[k]) for k in idx])
+    if mode == "contact":
+        tau += pen_contact_torques(robot, q_d[idx], qd_d[idx], robot.pen_force_n)
+    return ctrl + _interp_rows(idx, tau, K) / robot.kp
+
+
+def calibrate_pen_force(robot: "DrawingRobot", iterations: int = 4, settle_s: float = 1.0) -> float:
+    """Steady normal force (N) of the pen pressed at the drawing centre to the plan's depth.
+
+    Fixed-point iteration: hold the pose with the contact feed-forward of the
+    current estimate, measure the force, repeat. The simulation state is restored afterwards.
+    """
+    from mujoco import rollout
+
+    if iterations < 1 or not settle_s > 0:
+        raise SimError(f"iterations must be >= 1 and settle_s > 0; got {iterations}, {settle_s}")
+    q = robot.solve_ik(np.array([[0.0, 0.0, -robot.pen_plan.press_depth_m]]), label="calibration pose")[0]
+    n = int(np.ceil(settle_s / robot.dt))
+    m, d = robot.model, robot.data
+    spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    saved, state0 = np.empty((2, mujoco.mj_stateSize(m, spec)))
+    mujoco.mj_getState(m, d, saved, spec)
+    a_found, a_force = robot.sensor_adr["ink_found"], robot.sensor_adr["ink_force"]
+    k_spring = float(m.jnt_stiffness[m.dof_jntid[robot.slide_dof]])
+    f = k_spring * (0.002 + robot.pen_plan.press_depth_m)  # the spring at full press (2 mm preload): first guess
+    try:
+        for _ in range(iterations):
+            robot.reset(q)
+            tau = pen_contact_torques(robot, q[None], np.zeros((1, N_JOINTS)), f)[0]
+            mujoco.mj_getState(m, d, state0, spec)
+            _, sens = rollout.rollout(m, d, state0[None], np.tile(q + tau / robot.kp, (1, n, 1)))
+            tail = sens[0, -n // 4 :]
+            if not np.all(tail[:, a_found] > 0.5):
+                raise SimError("pen calibration failed: the pen pressed at the drawing centre does not touch the table")
+            f = float(np.mean(tail[:, a_force]))
+    finally:
+        mujoco.mj_setState(m, d, saved, spec)
+        mujoco.mj_forward(m, d)
+    return f
