@@ -31,8 +31,12 @@ def run_benchmark(repeat: int = 3) -> dict:
 
     out: dict = {"machine": platform.platform(), "cpus": os.cpu_count()}
     t0 = time.perf_counter()
-    robots = {mode: DrawingRobot(control=mode) for mode in ("servo", "computed_torque")}
-    out["build_s"] = (time.perf_counter() - t0) / 2
+    robots = {
+        "servo": DrawingRobot(control="servo"),
+        "servo_contact_ff": DrawingRobot(control="servo", servo_feedforward="contact"),
+        "computed_torque": DrawingRobot(control="computed_torque"),
+    }
+    out["build_s"] = (time.perf_counter() - t0) / len(robots)
     paths = {"circle_10cm_8s": circle(0.10, 8.0, 50.0), "eight_20x10cm_10s": figure_eight(0.20, 0.10, 10.0, 50.0)}
     for mode, robot in robots.items():
         for name, path in paths.items():
