@@ -117,11 +117,11 @@ def hand_trajectory(
     n = len(t)
     if hand.tremor_rms_m > 0:
         sos = butter(2, hand.tremor_band_hz, btype="bandpass", fs=fs, output="sos")
-        tr = sosfiltfilt(sos, rng.standard_normal((n, 2)), axis=0)
+        tr = sosfiltfilt(sos, rng.standard_normal((n, 2)), axis=0, padlen=min(n - 1, 30))
         x = x + tr * (hand.tremor_rms_m / max(np.sqrt(np.mean(tr**2)), 1e-300))
     if hand.drift_rms_m > 0:
         sos = butter(2, hand.drift_cutoff_hz, btype="lowpass", fs=fs, output="sos")
-        dr = sosfiltfilt(sos, rng.standard_normal((n, 2)), axis=0)
+        dr = sosfiltfilt(sos, rng.standard_normal((n, 2)), axis=0, padlen=min(n - 1, 30))
         dr -= dr[0]  # the hand starts where the pen is
         x = x + dr * (hand.drift_rms_m / max(np.sqrt(np.mean(dr**2)), 1e-300))
     return x
@@ -252,7 +252,7 @@ def teach(
         max_distance_mm=float(dist.max() * 1e3),
         rms_distance_mm=float(np.sqrt(np.mean(dist**2)) * 1e3),
         lag_s=estimate_lag_s(t_rec, y, intended),
-        noise_rms_mm=float(np.sqrt(np.mean(np.sum((y - smooth)[2:-2] ** 2, axis=1))) * 1e3),
+        noise_rms_mm=float(np.sqrt(np.mean(np.sum((y - smooth)[2:-2] ** 2, axis=1))) * 1e3) if n_rec > 4 else float("nan"),
         wall_time_s=time.perf_counter() - wall0,
     )
 
