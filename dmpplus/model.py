@@ -438,7 +438,8 @@ class DMPPlus(_MovementPrimitive):
         """Algorithm 1: correct the movement by a partial demonstration, re-learning only the kernels it touches.
 
         Returns a new model; this one is left unchanged. See :func:`dmpplus.update.update` for the
-        options (``clock``, ``method``, ``blend``, ``phi``, ``max_kernels``, ``align_tol``).
+        options (``clock``, ``method`` = ``"position"`` | ``"lsq"`` | ``"paper"``, ``blend``, ``phi``,
+        ``max_kernels``, ``align_tol``, ``ridge``).
         """
         from .update import update
 

@@ -31,11 +31,18 @@ How an update proceeds (``model.update(t_seg, y_seg)``):
 3. **Kernel range** (lines 1-4). The kernels whose truncated windows ``|x - c_i| <= theta_i``
    intersect the segment's phase interval ``[x(m), x(l)]`` are ``i_min..i_max``; the samples they
    model span ``[c_imax - theta_imax, c_imin + theta_imin]`` in phase.
-4. **Re-learning** (line 6). ``method="lsq"`` (default) fits the touched kernels' weights and
-   biases jointly by least squares to the spliced targets, with every other kernel held fixed at
-   its parameters (their contribution is subtracted). ``method="paper"`` re-learns each touched
-   kernel by eq. (9) alone, exactly as Algorithm 1 states. Both leave every other kernel's
-   weights, biases, centres and widths bit for bit as they were.
+4. **Re-learning** (line 6). Only the touched kernels' weights and biases change; every other
+   kernel's weights, biases, centres and widths stay bit for bit as they were.
+   ``method="position"`` (default) fits them by least squares to eq. (10) itself: the Euler
+   reproduction is linear in those parameters, so the positions from the range's start to the
+   end of the movement are matched to the spliced signal, the other kernels held fixed (the
+   free response after the range enters as two rows, so the cost grows with the segment).
+   ``method="lsq"`` fits them jointly to the spliced forcing targets of eq. (7), the other
+   kernels held fixed. ``method="paper"`` re-learns each touched kernel by eq. (9) alone,
+   exactly as Algorithm 1 states. Measured on 27 cases (``experiments.update_study``), the
+   position fit is at or below the error of a batch DMP+ re-fit of the whole modified movement
+   in every case; the forcing fit leaves the state at the range's end off the old path when the
+   range underfits, and the paper's variant is about as accurate as batch LWR (0.9-2.6x).
 5. **More kernels** (the remark after Algorithm 1). With ``phi`` given, if the reproduction's MSE
    against the spliced signal over the re-learned range is not below ``phi``, the touched kernels
    are replaced by more kernels evenly spaced in time over the same phase interval (widths by
@@ -51,13 +58,15 @@ import warnings
 import numpy as np
 
 from . import _validation as v
-from .dynamics import forcing_targets, phase
+from scipy.signal import lfilter
+
+from .dynamics import forcing_targets, integrate, phase
 from .errors import DMPError, DMPWarning
 from .kernels import truncation_radius
 from .regression import global_least_squares, lwr_moments, solve_lwr_with_bias
 from .trajectories import minimum_jerk_profile
 
-METHODS = ("lsq", "paper")
+METHODS = ("lsq", "position", "paper")
 CLOCKS = ("movement", "own")
 
 
@@ -135,7 +144,7 @@ def _placed_in_range(c_first: float, c_last: float, n: int, alpha_x: float, widt
     return c, h
 
 
-def _relearn(model, s, centers, widths, weights, biases, lo, hi, x, f, method, ridge):
+def _relearn(model, s, centers, widths, weights, biases, lo, hi, x, f, method, ridge, position=None):
     """Re-learn kernels ``lo..hi`` (inclusive) on phase samples ``x`` with targets ``f`` (step 4)."""
     idx = np.arange(lo, hi + 1)
     if method == "paper":
@@ -152,10 +161,53 @@ def _relearn(model, s, centers, widths, weights, biases, lo, hi, x, f, method, r
         f_fixed = (psi_fixed @ weights[fixed] * x[:, None] + psi_fixed @ biases[fixed]) / den[:, None]
         psi_t = psi_all[:, pos] / den[:, None]
 
-        rows = lambda a, b: np.hstack([psi_t[a:b] * x[a:b, None], psi_t[a:b]])  # noqa: E731
-        theta_hat = global_least_squares(x.shape[0], f - f_fixed, rows, ridge)
+        design = np.hstack([psi_t * x[:, None], psi_t])  # (samples, 2 n): the touched kernels' columns
+        if method == "position" and position is not None:
+            # the forcing the new model keeps from the other kernels, minus what the old model had
+            delta_f = f_fixed - model._forcing(x, s)
+            theta_hat = _position_fit(design, delta_f, position, ridge)
+        else:
+            theta_hat = global_least_squares(x.shape[0], f - f_fixed, lambda a, b: design[a:b], ridge)
         w, b = theta_hat[: idx.size], theta_hat[idx.size :]
     weights[idx], biases[idx] = w, b
+
+
+def _position_fit(design, delta_f, position, ridge):
+    """Least squares on positions (eq. (10)) instead of forcing targets, other kernels fixed.
+
+    The Euler reproduction is linear in the touched kernels' parameters: changing them by
+    ``theta`` changes the positions from sample ``lo + 2`` on by ``J theta`` (plus the response to
+    ``delta_f``, the change of the other kernels' forcing when kernels were added), where each
+    column of ``J`` is the linear filter of :func:`dmpplus.dynamics.integrate` driven by one
+    design column.
+    The fit minimises the position error against the spliced signal from the start of the range
+    to the end of the movement, so the state leaving the range also meets the old path. Past the
+    range no kernel it changes is active, so the filter runs free there: the positions are
+    ``G s`` for the 2-sample state ``s`` at the range's end and the free responses ``G`` of unit
+    states. That tail enters the fit as two rows ``chol(G^T G) s``, so the cost grows with the
+    range, not with the rest of the movement.
+    """
+    target, step, alpha_z, beta_z = position["target"], position["step"], position["alpha_z"], position["beta_z"]
+    tail_len = position["tail_len"]
+    c1 = 2.0 - step * alpha_z
+    c2 = 1.0 - step * alpha_z + step * step * alpha_z * beta_z
+    filt_a = [1.0, -c1, c2]
+    jac = lfilter([step * step], filt_a, design, axis=0)  # rows: samples lo + 2 .. hi + 2
+    base = lfilter([step * step], filt_a, delta_f, axis=0)  # the other kernels' change, same rows
+    rows, rhs = jac, target - base
+    if tail_len > 0 and jac.shape[0] >= 2:
+        # free responses of the filter to the unit states (e[-1], e[-2]) = (1, 0) and (0, 1)
+        z = np.zeros(tail_len)
+        g1 = lfilter([1.0], filt_a, z, zi=[c1, -c2])[0]
+        g2 = lfilter([1.0], filt_a, z, zi=[-c2, 0.0])[0]
+        gram = np.array([[g1 @ g1, g1 @ g2], [g1 @ g2, g2 @ g2]])
+        chol = np.linalg.cholesky(gram + 1e-300 * np.eye(2)).T  # chol.T @ chol = gram
+        state = np.vstack([jac[-1], jac[-2]])  # (2, 2n)
+        drift_state = position["tail_drift_state"]  # (2, D): the moved start's response at the range end
+        rows = np.vstack([rows, chol @ state])
+        base_state = np.vstack([base[-1], base[-2]])
+        rhs = np.vstack([rhs, -chol @ (base_state + drift_state)])
+    return global_least_squares(rows.shape[0], rhs, lambda a, b: rows[a:b], ridge)
 
 
 def update(
@@ -164,7 +216,7 @@ def update(
     y_seg,
     *,
     clock: str = "movement",
-    method: str = "lsq",
+    method: str = "position",
     blend: float = 0.02,
     phi: float | None = None,
     max_kernels: int | None = None,
@@ -251,7 +303,26 @@ def update(
         lo, hi = range_samples(c, h)
         seg_z = z[lo : hi + 3]
         f, z0 = forcing_targets(seg_z, dt, tau, spring, model.alpha_z, model.beta_z)
-        _relearn(model, s, c, h, wts, bs, i_min, i_max_now, x_grid[lo : hi + 1], f, method, ridge)
+        position = None
+        if method == "position":
+            # positions lo + 2 .. hi + 2: spliced target minus the current reproduction, minus the
+            # response to a moved start (what the touched kernels must make up); then the free tail
+            end = hi + 3
+            drift = np.zeros((end, d))
+            if at_start:
+                drift = integrate(
+                    np.zeros((end, d)), start - s["start"], tau * (z[1] - z[0]) / dt - s["z0"],
+                    np.zeros(d), dt / tau, model.alpha_z, model.beta_z, end,
+                )
+            position = {
+                "target": (z[lo + 2 : end] - repro[lo + 2 : end] - drift[lo + 2 : end]),
+                "tail_len": n_samples - end,
+                "tail_drift_state": np.vstack([drift[end - 1], drift[end - 2]]),
+                "step": dt / tau,
+                "alpha_z": model.alpha_z,
+                "beta_z": model.beta_z,
+            }
+        _relearn(model, s, c, h, wts, bs, i_min, i_max_now, x_grid[lo : hi + 1], f, method, ridge, position)
         new = type(model)(**model.get_params())
         state = dict(s)
         state.update(centers=c, widths=h, weights=wts, biases=bs, start=start, goal=goal)
