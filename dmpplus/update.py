@@ -164,7 +164,15 @@ def _relearn(model, s, centers, widths, weights, biases, lo, hi, x, f, method, r
         design = np.hstack([psi_t * x[:, None], psi_t])  # (samples, 2 n): the touched kernels' columns
         if method == "position" and position is not None:
             # the forcing the new model keeps from the other kernels, minus what the old model had
-            delta_f = f_fixed - model._forcing(x, s)
+            if centers.shape == s["centers"].shape:  # same kernels: the old forcing is f_fixed + design @ theta_old
+                delta_f = -design @ np.vstack([weights[idx], biases[idx]])
+            else:
+                old_c, old_h = s["centers"], s["widths"]
+                old_th = truncation_radius(old_h, model.truncation)
+                near_old = np.flatnonzero((old_c - old_th <= x[0]) & (old_c + old_th >= x[-1]))
+                sub = {"centers": old_c[near_old], "widths": old_h[near_old],
+                       "weights": s["weights"][near_old], "biases": s["biases"][near_old]}
+                delta_f = f_fixed - model._forcing(x, sub)
             theta_hat = _position_fit(design, delta_f, position, ridge)
         else:
             theta_hat = global_least_squares(x.shape[0], f - f_fixed, lambda a, b: design[a:b], ridge)

@@ -6,7 +6,8 @@ movements (minimum jerk 0 -> 1, 1000 samples over 1 s, with N = 10 and N = 20; a
 duration (centred in the movement, at the start, or at the end) by a smooth modification, and
 compares at the same N:
 
-- ``update`` with ``method="lsq"`` (the default: touched kernels jointly by least squares),
+- ``update`` with its default ``method="position"`` (touched kernels fitted to positions, eq. (10)),
+- ``update`` with ``method="lsq"`` (touched kernels jointly fitted to the forcing targets of eq. (7)),
 - ``update`` with ``method="paper"`` (each touched kernel alone by eq. (9), as Algorithm 1 states),
 - batch DMP+ re-learned on the whole modified trajectory,
 - batch DMP (eqs. (3)-(4)) on the whole modified trajectory,
@@ -51,7 +52,7 @@ SEGMENT_FRACTIONS = (0.10, 0.25, 0.50)
 LOCATIONS = ("inside", "start", "end")
 #: Peak of the modification, as a fraction of the movement's range in each dimension.
 BUMP_FRACTION = 0.07
-METHODS = ("update_lsq", "update_paper", "batch_dmpplus", "batch_dmp")
+METHODS = ("update", "update_lsq", "update_paper", "batch_dmpplus", "batch_dmp")
 PARAMS = ("weights", "biases", "centers", "widths")
 #: Acceptance: inside-segment update MSE at most this multiple of batch DMP+ at the same N.
 MSE_RATIO_LIMIT = 1.1
@@ -172,6 +173,7 @@ def run_case(mv: dict, fraction: float, location: str, repeats: int) -> tuple[di
     model.rollout()  # the cached state a user has after looking at the learned movement (warm)
 
     fits = {
+        "update": lambda: model.update(t_seg, y_seg),
         "update_lsq": lambda: model.update(t_seg, y_seg, method="lsq"),
         "update_paper": lambda: model.update(t_seg, y_seg, method="paper"),
         "batch_dmpplus": lambda: DMPPlus(n).fit(t, y_mod),
@@ -216,8 +218,8 @@ def run_case(mv: dict, fraction: float, location: str, repeats: int) -> tuple[di
             entry["kernel_indices"] = list(range(n))
         row["methods"][name] = entry
         repros[name] = rep
-    lsq, plus = row["methods"]["update_lsq"]["mse"], row["methods"]["batch_dmpplus"]["mse"]
-    row["lsq_over_batch_dmpplus"] = lsq / plus if plus > 0 else float("inf")
+    lsq, plus = row["methods"]["update"]["mse"], row["methods"]["batch_dmpplus"]["mse"]
+    row["update_over_batch_dmpplus"] = lsq / plus if plus > 0 else float("inf")
     return row, repros
 
 
@@ -345,8 +347,9 @@ def run(quick: bool = False, progress: bool = True) -> tuple[dict, dict]:
                 "start": "(1 - p(s)) times amplitude, p = 10s^3 - 15s^4 + 6s^5: start moved, still at rest",
                 "end": "p(s) times amplitude: goal moved, still at rest",
             },
-            "update_options": {"update_lsq": {"method": "lsq", "blend": 0.1, "clock": "movement"},
-                               "update_paper": {"method": "paper", "blend": 0.1, "clock": "movement"}},
+            "update_options": {"update": {"method": "position (default)", "blend": "default (0.02)", "clock": "movement"},
+                               "update_lsq": {"method": "lsq", "blend": "default (0.02)", "clock": "movement"},
+                               "update_paper": {"method": "paper", "blend": "default (0.02)", "clock": "movement"}},
             "dmpplus": DMPPlus(10).get_params(),
             "dmp": DMP(10).get_params(),
             "mse": "eq. (10) (dmpplus.mse) of each reproduction against the whole modified trajectory",
@@ -365,19 +368,19 @@ def run(quick: bool = False, progress: bool = True) -> tuple[dict, dict]:
 def checks(rows: list[dict], bench: dict, quick: bool) -> dict:
     """The study's acceptance figures, measured (a benchmark measures; the test asserts)."""
     inside = [r for r in rows if r["location"] == "inside"]
-    changed = sum(r["methods"][m]["changed_outside"]["total"] for r in rows for m in ("update_lsq", "update_paper"))
+    changed = sum(r["methods"][m]["changed_outside"]["total"] for r in rows for m in ("update", "update_lsq", "update_paper"))
     return {
         "changed_outside_total": int(changed),
-        "inside_max_lsq_over_batch_dmpplus": max(r["lsq_over_batch_dmpplus"] for r in inside),
-        "inside_lsq_within_limit_of_batch_dmpplus": all(r["lsq_over_batch_dmpplus"] <= MSE_RATIO_LIMIT for r in inside),
+        "inside_max_update_over_batch_dmpplus": max(r["update_over_batch_dmpplus"] for r in inside),
+        "inside_lsq_within_limit_of_batch_dmpplus": all(r["update_over_batch_dmpplus"] <= MSE_RATIO_LIMIT for r in inside),
         "inside_lsq_below_batch_dmp": all(
-            r["methods"]["update_lsq"]["mse"] < r["methods"]["batch_dmp"]["mse"] for r in inside
+            r["methods"]["update"]["mse"] < r["methods"]["batch_dmp"]["mse"] for r in inside
         ),
         "inside_cases_over_limit": [
             {"movement": r["movement"], "n_kernels": r["n_kernels"], "fraction": r["fraction"],
-             "lsq_over_batch_dmpplus": r["lsq_over_batch_dmpplus"],
+             "update_over_batch_dmpplus": r["update_over_batch_dmpplus"],
              "paper_over_batch_dmpplus": r["methods"]["update_paper"]["mse"] / r["methods"]["batch_dmpplus"]["mse"]}
-            for r in inside if r["lsq_over_batch_dmpplus"] > MSE_RATIO_LIMIT
+            for r in inside if r["update_over_batch_dmpplus"] > MSE_RATIO_LIMIT
         ],  # fmt: skip
         "mse_ratio_limit": MSE_RATIO_LIMIT,
         "bench_warm_over_refit": bench["warm_over_refit"],
@@ -398,20 +401,21 @@ def _k_range(entry: dict) -> str:
 
 def table_markdown(res: dict) -> str:
     header = [
-        "movement", "N", "where", "seg", "MSE update lsq", "MSE update paper", "MSE batch DMP+",
-        "MSE batch DMP", "lsq / DMP+", "kernels re-learned", "changed outside (lsq, paper)",
-        "t lsq [ms]", "t paper [ms]", "t DMP+ fit [ms]", "t DMP fit [ms]",
+        "movement", "N", "where", "seg", "MSE update", "MSE update lsq", "MSE update paper", "MSE batch DMP+",
+        "MSE batch DMP", "update / DMP+", "kernels re-learned", "changed outside (update, lsq, paper)",
+        "t update [ms]", "t paper [ms]", "t DMP+ fit [ms]", "t DMP fit [ms]",
     ]  # fmt: skip
     rows = []
     for r in res["rows"]:
         m = r["methods"]
         rows.append([
             r["movement"], r["n_kernels"], r["location"], f"{100 * r['fraction']:.0f} %",
-            f"{m['update_lsq']['mse']:.3g}", f"{m['update_paper']['mse']:.3g}",
+            f"{m['update']['mse']:.3g}", f"{m['update_lsq']['mse']:.3g}", f"{m['update_paper']['mse']:.3g}",
             f"{m['batch_dmpplus']['mse']:.3g}", f"{m['batch_dmp']['mse']:.3g}",
-            f"{r['lsq_over_batch_dmpplus']:.3g}", _k_range(m["update_lsq"]),
-            f"{m['update_lsq']['changed_outside']['total']}, {m['update_paper']['changed_outside']['total']}",
-            f"{1e3 * m['update_lsq']['time_s']:.2f}", f"{1e3 * m['update_paper']['time_s']:.2f}",
+            f"{r['update_over_batch_dmpplus']:.3g}", _k_range(m["update"]),
+            f"{m['update']['changed_outside']['total']}, {m['update_lsq']['changed_outside']['total']}, "
+            f"{m['update_paper']['changed_outside']['total']}",
+            f"{1e3 * m['update']['time_s']:.2f}", f"{1e3 * m['update_paper']['time_s']:.2f}",
             f"{1e3 * m['batch_dmpplus']['time_s']:.2f}", f"{1e3 * m['batch_dmp']['time_s']:.2f}",
         ])  # fmt: skip
     s = res["settings"]
@@ -440,9 +444,9 @@ def table_markdown(res: dict) -> str:
     c = res["checks"]
     text += (
         "\n## Checks\n\n"
-        f"- parameters changed outside the re-learned range, all cases and both update methods: "
+        f"- parameters changed outside the re-learned range, all cases and all three update methods: "
         f"{c['changed_outside_total']}\n"
-        f"- inside segments: max MSE(update lsq) / MSE(batch DMP+) = {c['inside_max_lsq_over_batch_dmpplus']:.3g} "
+        f"- inside segments: max MSE(update) / MSE(batch DMP+) = {c['inside_max_update_over_batch_dmpplus']:.3g} "
         f"(limit {c['mse_ratio_limit']}): {'ok' if c['inside_lsq_within_limit_of_batch_dmpplus'] else 'FAILED'}; "
         f"below batch DMP in every inside case: {'ok' if c['inside_lsq_below_batch_dmp'] else 'FAILED'}\n"
         f"- benchmark (one BLAS thread{'' if c['bench_is_full_size'] else ', quick size'}): warm update / re-fit = "
@@ -467,20 +471,22 @@ def observations(res: dict) -> str:
     lines = ["\n## Observations (measured)\n"]
     for loc in LOCATIONS:
         rows = [r for r in res["rows"] if r["location"] == loc]
-        lsq = [r["lsq_over_batch_dmpplus"] for r in rows]
+        lsq = [r["update_over_batch_dmpplus"] for r in rows]
+        lsqv = [r["methods"]["update_lsq"]["mse"] / r["methods"]["batch_dmpplus"]["mse"] for r in rows]
         paper = [r["methods"]["update_paper"]["mse"] / r["methods"]["batch_dmpplus"]["mse"] for r in rows]
-        below_dmp = sum(r["methods"]["update_lsq"]["mse"] < r["methods"]["batch_dmp"]["mse"] for r in rows)
-        outside = [_share_outside(r, "update_lsq") for r in rows]
+        below_dmp = sum(r["methods"]["update"]["mse"] < r["methods"]["batch_dmp"]["mse"] for r in rows)
+        outside = [_share_outside(r, "update") for r in rows]
         lines.append(
-            f"- {loc}: MSE(update lsq) / MSE(batch DMP+) from {min(lsq):.3g} to {max(lsq):.3g} "
-            f"(paper variant {min(paper):.3g} to {max(paper):.3g}); update lsq below batch DMP in "
+            f"- {loc}: MSE(update) / MSE(batch DMP+) from {min(lsq):.3g} to {max(lsq):.3g} "
+            f"(lsq variant {min(lsqv):.3g} to {max(lsqv):.3g}, paper variant {min(paper):.3g} to {max(paper):.3g}); "
+            f"update below batch DMP in "
             f"{below_dmp}/{len(rows)} cases; share of the update's squared error outside the segment "
             f"{min(outside):.2f} to {max(outside):.2f}\n"
         )
     for c in res["checks"]["inside_cases_over_limit"]:
         lines.append(
             f"- over the {res['checks']['mse_ratio_limit']}x limit inside: {c['movement']} N = {c['n_kernels']}, "
-            f"{100 * c['fraction']:.0f} % segment: lsq {c['lsq_over_batch_dmpplus']:.3g}x, paper variant "
+            f"{100 * c['fraction']:.0f} % segment: update {c['update_over_batch_dmpplus']:.3g}x, paper variant "
             f"{c['paper_over_batch_dmpplus']:.3g}x batch DMP+\n"
         )
     return "".join(lines)
@@ -495,7 +501,8 @@ def figure(path, res: dict, repros: dict) -> None:
 
     fig = plt.figure(figsize=(17, 10))
     gs = fig.add_gridspec(2, 3, height_ratios=[1.0, 0.9])
-    styles = {"update_lsq": ("C0", "-", "update (lsq)"), "update_paper": ("C2", ":", "update (paper, eq. 9)"),
+    styles = {"update": ("C0", "-", "update (default: positions)"), "update_lsq": ("C4", "-", "update (lsq forcing)"),
+              "update_paper": ("C2", ":", "update (paper, eq. 9)"),
               "batch_dmpplus": ("C1", "--", "batch DMP+"), "batch_dmp": ("C3", "-.", "batch DMP")}  # fmt: skip
 
     ax = fig.add_subplot(gs[0, 0])
@@ -524,7 +531,7 @@ def figure(path, res: dict, repros: dict) -> None:
     ax = fig.add_subplot(gs[0, 2])
     rows = [r for r in res["rows"] if r["movement"] == "figure_eight"]
     for k, r in enumerate(rows):
-        e = r["methods"]["update_lsq"]
+        e = r["methods"]["update"]
         ax.plot(e["relearned_span_s"], [k, k], color="C0", lw=1.5, label="samples re-learned" if k == 0 else None)
         ax.plot(r["segment_s"], [k, k], "k", lw=5, alpha=0.5, label="modified segment" if k == 0 else None)
         ax.text(10.2, k, f"{e['kernels_relearned']} kernels", va="center", fontsize=7)

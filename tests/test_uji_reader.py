@@ -98,7 +98,7 @@ def test_subset_drop_duplicates_removes_only_consecutive_repeats():
 @needs_subset
 def test_load_uji_without_path_reads_the_shared_subset(monkeypatch, tmp_path):
     monkeypatch.delenv("DMPPLUS_UJI", raising=False)
-    assert uji.default_subset_path() == SUBSET.resolve()
+    assert uji.default_subset_path().resolve() == SUBSET.resolve()
     assert load_uji(cache_dir=tmp_path, download=False) == read_uji(SUBSET)
     assert load_uji(SUBSET, drop_duplicates=False) == read_uji(SUBSET, drop_duplicates=False)
 

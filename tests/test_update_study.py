@@ -6,10 +6,7 @@ import pytest
 
 from experiments import update_study
 
-METHODS = ("update_lsq", "update_paper", "batch_dmpplus", "batch_dmp")
-#: Inside cases where the update under-fits a bump narrower than the kernel spacing more than
-#: batch DMP+ does (measured: 1.41x); see update.md. Each is still asserted below, with its own bound.
-KNOWN_UNDERFIT = {("min_jerk", 20, 0.1): 1.6}
+METHODS = ("update", "update_lsq", "update_paper", "batch_dmpplus", "batch_dmp")
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +36,7 @@ def test_study_writes_json_markdown_and_figure(study):
 def test_untouched_kernels_keep_their_parameters_in_every_case(study):
     _, res = study
     for row in res["rows"]:
-        for name in ("update_lsq", "update_paper"):
+        for name in ("update", "update_lsq", "update_paper"):
             entry = row["methods"][name]
             assert entry["changed_outside"]["total"] == 0, (row["movement"], row["location"], row["fraction"], name)
             assert entry["changed_outside"]["array_equal"]
@@ -47,14 +44,14 @@ def test_untouched_kernels_keep_their_parameters_in_every_case(study):
     assert res["checks"]["changed_outside_total"] == 0
 
 
-def test_update_is_as_accurate_as_batch_dmpplus_and_beats_dmp_inside(study):
+def test_update_is_as_accurate_as_batch_dmpplus_and_beats_dmp_everywhere(study):
+    """Inside, at the start and at the end: the default update is within 10 % of batch DMP+ (or below)."""
     _, res = study
-    for row in (r for r in res["rows"] if r["location"] == "inside"):
+    for row in res["rows"]:
         m = row["methods"]
-        key = (row["movement"], row["n_kernels"], row["fraction"])
-        limit = KNOWN_UNDERFIT.get(key, 1.1)
-        assert m["update_lsq"]["mse"] <= limit * m["batch_dmpplus"]["mse"], key
-        assert m["update_lsq"]["mse"] < m["batch_dmp"]["mse"], key
+        key = (row["movement"], row["n_kernels"], row["location"], row["fraction"])
+        assert m["update"]["mse"] <= 1.1 * m["batch_dmpplus"]["mse"], key
+        assert m["update"]["mse"] < m["batch_dmp"]["mse"], key
 
 
 def test_modifications_start_and_end_at_rest():
