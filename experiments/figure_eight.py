@@ -301,7 +301,7 @@ def figures(res: Results, out: Path) -> None:
     save_figure(fig, out / "fig5_reproductions.png")
 
 
-def write_outputs(res: Results, out: Path, runtime_s: float) -> dict:
+def write_outputs(res: Results, out: Path, t_start: float) -> dict:
     figures(res, out)
     arrays = {
         "demo_t": res.demo_t,
@@ -342,7 +342,7 @@ def write_outputs(res: Results, out: Path, runtime_s: float) -> dict:
             updated_window_s=(float(res.partial_on_movement_t[0]), float(res.partial_on_movement_t[-1])),
             frame_rate_hz=res.cfg.frame_rate_hz,
         )
-    metrics = metrics_dict(res, runtime_s)
+    metrics = metrics_dict(res, time.perf_counter() - t_start)  # everything but this last write
     write_json(out / "metrics.json", metrics)  # last, so a finished metrics.json means a finished run
     return metrics
 
@@ -406,7 +406,7 @@ def main(argv=None) -> int:
             stale.unlink()  # never leave an older run's metrics beside a newer run's partial outputs
         cfg = Config(seed=args.seed, phi_m2=args.phi, control=args.control, record=not args.no_recording)
         res = run(cfg, progress=not args.quiet)
-        metrics = write_outputs(res, out, time.perf_counter() - t0)
+        metrics = write_outputs(res, out, t0)
     except ExperimentError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
