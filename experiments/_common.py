@@ -37,7 +37,8 @@ def _umask() -> int:
     return mask
 
 
-def _atomic(path: Path, write) -> None:
+def atomic_write(path, write) -> None:
+    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it into place."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
@@ -68,11 +69,11 @@ def _jsonable(obj: Any):
 def write_json(path, data: Any) -> None:
     """Write ``data`` as indented JSON, atomically (temp file + rename)."""
     text = json.dumps(_jsonable(data), indent=2, allow_nan=False)
-    _atomic(Path(path), lambda tmp: Path(tmp).write_text(text + "\n", encoding="utf-8"))
+    atomic_write(path, lambda tmp: Path(tmp).write_text(text + "\n", encoding="utf-8"))
 
 
 def write_text(path, text: str) -> None:
-    _atomic(Path(path), lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+    atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
 
 
 def write_npz(path, **arrays) -> None:
@@ -80,7 +81,7 @@ def write_npz(path, **arrays) -> None:
         with open(tmp, "wb") as fh:
             np.savez_compressed(fh, **arrays)
 
-    _atomic(Path(path), w)
+    atomic_write(path, w)
 
 
 def save_figure(fig, path, dpi: int = 120) -> None:
@@ -88,7 +89,7 @@ def save_figure(fig, path, dpi: int = 120) -> None:
     import matplotlib.pyplot as plt
 
     path = Path(path)
-    _atomic(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".") or "png", bbox_inches="tight"))
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".") or "png", bbox_inches="tight"))
     plt.close(fig)
 
 
@@ -96,3 +97,11 @@ def markdown_table(header: list[str], rows: list[list[Any]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
     return "\n".join(lines) + "\n"
+
+
+def loadavg() -> list[float] | None:
+    """The machine's 1/5/15-minute load averages (timings on a shared machine need them beside)."""
+    try:
+        return [round(v, 2) for v in os.getloadavg()]
+    except (AttributeError, OSError):  # pragma: no cover - not on every OS
+        return None

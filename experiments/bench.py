@@ -38,13 +38,13 @@ import platform
 import statistics
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from experiments._common import loadavg, write_text
 from experiments.peers import PIP_HINT, Adapter, peer_adapters
 
 SCHEMA = "dmpplus-bench/1"
@@ -600,23 +600,6 @@ def print_table(report: dict, file=sys.stdout) -> None:
         print(f"skipped {n}: {s['reason']}", file=file)
 
 
-def write_atomic(path: Path, text: str) -> None:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=str(path.parent))
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
 def _json_default(o):
     if isinstance(o, (np.floating, np.integer)):
         return o.item()
@@ -634,13 +617,6 @@ def _sanitize(o):
     if isinstance(o, float) and not np.isfinite(o):
         return None
     return o
-
-
-def _loadavg():
-    try:
-        return [round(v, 2) for v in os.getloadavg()]
-    except (AttributeError, OSError):  # pragma: no cover - not on every OS
-        return None
 
 
 def environment() -> dict:
@@ -673,7 +649,7 @@ def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = Fal
     if repeats < 1:
         raise SystemExit("--repeats must be >= 1")
 
-    load_start = _loadavg()
+    load_start = loadavg()
     methods = our_adapters() + peer_adapters()
     avail = [m for m in methods if m.available]
     skipped = {m.name: {"reason": m.skip_reason, "install": PIP_HINT} for m in methods if not m.available}
@@ -703,7 +679,7 @@ def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = Fal
 
     env = environment()
     env["loadavg_at_start"] = load_start
-    env["loadavg_at_end"] = _loadavg()
+    env["loadavg_at_end"] = loadavg()
     report = {
         "schema": SCHEMA,
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
@@ -733,8 +709,8 @@ def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = Fal
     }
     report = _sanitize(json.loads(json.dumps(report, default=_json_default)))
     out.mkdir(parents=True, exist_ok=True)
-    write_atomic(out / "bench.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
-    write_atomic(out / "bench.md", render_markdown(report))
+    write_text(out / "bench.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
+    write_text(out / "bench.md", render_markdown(report))
     return report
 
 

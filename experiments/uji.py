@@ -59,7 +59,6 @@ import os
 import platform
 import subprocess
 import sys
-import tempfile
 import warnings
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
@@ -71,6 +70,8 @@ import dmpplus
 from dmpplus import DMP, DMPPlus, DMPWarning, mse
 from dmpplus.datasets import uji as uji_data
 from dmpplus.datasets.uji import UJISample, filter_samples, read_uji
+
+from ._common import ExperimentError, atomic_write, prepare_out_dir, write_text
 
 SCHEMA = "dmpplus-uji-table2/1"
 DEFAULT_CHARS = ("a", "b", "c", "e", "o", "2", "6")
@@ -419,32 +420,6 @@ def select(samples: Sequence[UJISample], chars: Sequence[str], writers: Sequence
 
 # ----------------------------------------------------------------------------- output
 
-def prepare_out_dir(out: Path, overwrite: bool) -> None:
-    """Create ``out``; refuse a non-empty directory unless ``overwrite``."""
-    if out.exists() and not out.is_dir():
-        raise FileExistsError(f"--out {str(out)!r} exists and is not a directory")
-    if out.is_dir() and any(out.iterdir()) and not overwrite:
-        raise FileExistsError(
-            f"--out {str(out)!r} is not empty; pass --overwrite to write into it, or choose an empty directory"
-        )
-    out.mkdir(parents=True, exist_ok=True)
-
-
-def _atomic(path: Path, write: Callable[[Path], None]) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".part" + path.suffix)
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    _atomic(path, lambda p: p.write_text(text, encoding="utf-8"))
-
-
 def _fmt(value: float | None, spec: str = ".4g") -> str:
     return "n/a" if value is None else format(value, spec)
 
@@ -580,7 +555,7 @@ def plot_fig6(t: np.ndarray, y: np.ndarray, models: dict[str, Any], title: str, 
     axes[-1].set_xlabel("t (s)")
     fig.suptitle(f"Fig. 6: forcing term of {title}")
     fig.tight_layout()
-    _atomic(path, lambda p: fig.savefig(p, dpi=120, format="png"))
+    atomic_write(path, lambda p: fig.savefig(p, dpi=120, format="png"))
     plt.close(fig)
 
 
@@ -620,7 +595,7 @@ def plot_fig7(t: np.ndarray, y: np.ndarray, models: dict[str, Any], title: str, 
         ax.grid(alpha=0.3)
     fig.suptitle(f"Fig. 7: reproduction of {title}")
     fig.tight_layout()
-    _atomic(path, lambda p: fig.savefig(p, dpi=120, format="png"))
+    atomic_write(path, lambda p: fig.savefig(p, dpi=120, format="png"))
     plt.close(fig)
 
 
@@ -731,8 +706,8 @@ def run(
         "perturbation": pert,
         "sensitivity": sens,
     }
-    write_text_atomic(out / "table2.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
-    write_text_atomic(out / "table2.md", render_markdown(report))
+    write_text(out / "table2.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
+    write_text(out / "table2.md", render_markdown(report))
     return report
 
 
@@ -761,7 +736,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             overwrite=args.overwrite, perturbations=args.perturbations, seed=args.seed,
             with_sensitivity=not args.no_sensitivity, progress=not args.quiet,
         )
-    except (FileExistsError, FileNotFoundError, ValueError, uji_data.UJIDownloadError) as exc:
+    except (ExperimentError, FileNotFoundError, ValueError, uji_data.UJIDownloadError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print_summary(report)

@@ -46,7 +46,7 @@ import numpy as np
 from dmpplus import DMP, DMPPlus, figure_eight, minimum_jerk, mse
 from dmpplus.trajectories import minimum_jerk_profile
 
-from ._common import ExperimentError, markdown_table, prepare_out_dir, save_figure, write_json, write_text
+from ._common import ExperimentError, loadavg, markdown_table, prepare_out_dir, save_figure, write_json, write_text
 
 SEGMENT_FRACTIONS = (0.10, 0.25, 0.50)
 LOCATIONS = ("inside", "start", "end")
@@ -251,7 +251,7 @@ def bench_worker(n_samples: int, n_kernels: int, fraction: float, duration_s: fl
     upd(), refit()  # warm-up: imports, allocator
     model.rollout()
     warm, cold, full = [], [], []
-    load_before = _loadavg()
+    load_before = loadavg()
     for _ in range(repeats):  # interleaved, so load changes hit all three alike
         warm.append(median_time(upd, 1))
         cold.append(median_time(upd, 1, before=clear))
@@ -278,7 +278,7 @@ def bench_worker(n_samples: int, n_kernels: int, fraction: float, duration_s: fl
         "kernels_relearned": int(new.updated_kernels.size),
         "changed_outside": changed_outside(model, new)["total"],
         "loadavg_before": load_before,
-        "loadavg_after": _loadavg(),
+        "loadavg_after": loadavg(),
         "blas_threads_env": {k: os.environ.get(k) for k in THREAD_VARS},
     }
 
@@ -305,13 +305,6 @@ def run_benchmark(cfg: dict, repeats: int, single_thread: bool = True, timeout_s
     res = json.loads(proc.stdout.strip().splitlines()[-1])
     res["blas_threads"] = "1" if single_thread else "default"
     return res
-
-
-def _loadavg():
-    try:
-        return [round(v, 2) for v in os.getloadavg()]
-    except (AttributeError, OSError):  # pragma: no cover - not on every OS
-        return None
 
 
 # ---------------------------------------------------------------- study
@@ -355,7 +348,7 @@ def run(quick: bool = False, progress: bool = True) -> tuple[dict, dict]:
             "mse": "eq. (10) (dmpplus.mse) of each reproduction against the whole modified trajectory",
             "time": "median wall time (time.perf_counter) of the update call (warm cache) or of fit()",
             "benchmark": {**bench_cfg, "trajectory": "figure eight 0.2 x 0.1, modified 10 % inside"},
-            "loadavg": _loadavg(),
+            "loadavg": loadavg(),
             "blas_threads_env": {k: os.environ.get(k) for k in THREAD_VARS},
             "cpu_count": os.cpu_count(),
             "python": platform.python_version(),
