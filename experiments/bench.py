@@ -331,7 +331,7 @@ def _scale_worker(method: str, n_samples: int, n_dims: int, n_kernels: int, repe
     tracemalloc.reset_peak()
     start_cur, _ = tracemalloc.get_traced_memory()
     model = ours.fit(t, y, n_kernels)
-    y_hat = ours.rollout(model, t)
+    y_hat = ours.rollout(model, t)  # noqa: F841 (kept alive until the peak is read)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     return {

@@ -1,6 +1,5 @@
 import json
 
-import pytest
 
 from experiments import min_jerk
 
