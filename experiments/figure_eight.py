@@ -14,9 +14,10 @@
    mapped through Pinocchio IK and drawn by the simulated arm with the pen on the table.
 
 Errors are measured against the adapted demonstration, sample by sample on the movement's own
-clock (eq. (10) applied to the 2-D position: the squared Euclidean distance averaged over
-samples, so ``rms_mm = 1000 * sqrt(mse_m2)``). The drawn errors use the ink: the pen-tip/table
-contact points, interpolated at the demonstration's sample times.
+clock. ``*_mse_m2`` is eq. (10) as :func:`dmpplus.mse` computes it (squared error averaged over
+samples and over x and y, the units of ``phi``); ``*_rms_mm`` is the RMS Euclidean distance, so
+``rms_mm = 1000 * sqrt(2 * mse_m2)``. The drawn errors use the ink: the pen-tip/table contact
+points, interpolated at the demonstration's sample times.
 
 Outputs in DIR: ``metrics.json``, ``paths.npz``, ``figure_eight.rrd`` (Rerun), ``fig4_demonstrations.png``,
 ``fig5_reproductions.png``.
@@ -35,12 +36,15 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 
-from dmpplus import DMP, DMPPlus, select_n_kernels  # noqa: E402
+from dmpplus import DMP, DMPPlus, mse, select_n_kernels  # noqa: E402
 from dmpplus.trajectories import minimum_jerk_profile  # noqa: E402
 
 from ._common import ExperimentError, markdown_table, prepare_out_dir, save_figure, write_json, write_npz  # noqa: E402
 
 METHODS = ("dmpplus_update", "dmpplus_batch", "dmp_batch")
+LABELS = {"dmpplus_update": "DMP+ update (Alg. 1)", "dmpplus_batch": "DMP+ batch", "dmp_batch": "DMP batch"}
+#: Everything a run writes; --overwrite removes these first, so no older run's file stays beside a new one.
+OUTPUTS = ("metrics.json", "paths.npz", "figure_eight.rrd", "fig4_demonstrations.png", "fig5_reproductions.png")
 
 
 @dataclass(frozen=True)
@@ -99,22 +103,27 @@ def intended_partial(cfg: Config) -> tuple[np.ndarray, np.ndarray]:
 
 
 # ---------------------------------------------------------------- measures
-def mse_m2(a: np.ndarray, b: np.ndarray) -> float:
-    """Mean squared Euclidean distance between two (P, 2) paths sample by sample (m^2)."""
-    return float(np.mean(np.sum((a - b) ** 2, axis=1)))
+def rms_mm(a: np.ndarray, b: np.ndarray) -> float:
+    """RMS Euclidean distance between two (P, 2) paths sample by sample, in mm."""
+    return float(1e3 * np.sqrt(np.mean(np.sum((a - b) ** 2, axis=1))))
 
 
-def drawn_errors(adapted_t, adapted, drawn_t, drawn) -> tuple[float, float]:
-    """(drawn_mse_m2, shape_rms_mm): ink against the adapted demonstration, in time and in shape."""
-    from sim.metrics import distance_to_polyline
-
+def ink_on_clock(adapted_t, drawn_t, drawn) -> np.ndarray:
+    """The ink (contact points) interpolated at the demonstration's sample times, (P, 2)."""
     inside = (drawn_t >= adapted_t[0]) & (drawn_t <= adapted_t[-1])
     if np.count_nonzero(inside) < 2:
         raise ExperimentError("production: the pen left almost no ink during the movement")
-    t_ink, ink = drawn_t[inside], drawn[inside]
-    ink_at = np.column_stack([np.interp(adapted_t, t_ink, ink[:, d]) for d in range(2)])
-    shape = distance_to_polyline(ink, adapted)
-    return mse_m2(ink_at, adapted), float(1e3 * np.sqrt(np.mean(shape**2)))
+    return np.column_stack([np.interp(adapted_t, drawn_t[inside], drawn[inside, d]) for d in range(2)])
+
+
+def drawn_errors(adapted_t, adapted, drawn_t, drawn) -> tuple[float, float, float]:
+    """(drawn_mse_m2, drawn_rms_mm, shape_rms_mm): ink against the adapted demonstration, in time and in shape."""
+    from sim.metrics import distance_to_polyline
+
+    ink_at = ink_on_clock(adapted_t, drawn_t, drawn)
+    inside = (drawn_t >= adapted_t[0]) & (drawn_t <= adapted_t[-1])
+    shape = distance_to_polyline(drawn[inside], adapted)
+    return mse(adapted, ink_at), rms_mm(ink_at, adapted), float(1e3 * np.sqrt(np.mean(shape**2)))
 
 
 def _timed(fn, *args, repeats: int = 5, **kw):
@@ -161,7 +170,7 @@ class _Phase:
 
     def __exit__(self, typ, exc, tb):
         self.res.phase_time_s[self.name] = time.perf_counter() - self.t0
-        if exc is not None and not isinstance(exc, ExperimentError):
+        if isinstance(exc, Exception) and not isinstance(exc, ExperimentError):
             raise ExperimentError(f"phase '{self.name}' failed: {type(exc).__name__}: {exc}") from exc
         return False
 
@@ -174,7 +183,7 @@ def run(cfg: Config, progress: bool = True) -> Results:
     from sim.teaching import teach, teach_partial
 
     res = Results(cfg)
-    bar = tqdm(total=6, desc="figure eight", unit="step", disable=not progress, leave=False)
+    res.bar = bar = tqdm(total=5 + len(METHODS), desc="figure eight", unit="step", disable=not progress, leave=False)
     with _Phase("learning", res):
         robot = DrawingRobot(control=cfg.control, seed=cfg.seed)
         bar.set_postfix_str("teaching the eight")
@@ -207,13 +216,12 @@ def run(cfg: Config, progress: bool = True) -> Results:
         res.models = {"dmpplus_update": upd, "dmpplus_batch": plus, "dmp_batch": dmp}
         res.rollouts = {k: m.rollout() for k, m in res.models.items()}
         bar.update()
-    with _Phase("production", res):
-        for name in METHODS:
+    for name in METHODS:
+        with _Phase(f"production ({name})", res):
             bar.set_postfix_str(f"drawing {name}")
             res.drawings[name] = robot.draw(res.rollouts[name], rate_hz=cfg.rate_hz)
-        bar.update()
+            bar.update()
     res.robot = robot
-    bar.close()
     return res
 
 
@@ -221,11 +229,12 @@ def metrics_dict(res: Results, runtime_s: float) -> dict:
     methods = {}
     for name in METHODS:
         d = res.drawings[name]
-        drawn_mse, shape_rms = drawn_errors(res.demo_t, res.adapted, d.drawn_t, d.drawn)
+        drawn_mse, drawn_rms, shape_rms = drawn_errors(res.demo_t, res.adapted, d.drawn_t, d.drawn)
         methods[name] = {
-            "cartesian_mse_m2": mse_m2(res.rollouts[name], res.adapted),
+            "cartesian_mse_m2": mse(res.adapted, res.rollouts[name]),
+            "cartesian_rms_mm": rms_mm(res.rollouts[name], res.adapted),
             "drawn_mse_m2": drawn_mse,
-            "drawn_rms_mm": 1e3 * float(np.sqrt(drawn_mse)),
+            "drawn_rms_mm": drawn_rms,
             "shape_rms_mm": shape_rms,
             "contact_fraction": d.contact_fraction,
             "fit_time_s": res.fit_time_s[name],
@@ -237,14 +246,15 @@ def metrics_dict(res: Results, runtime_s: float) -> dict:
         "n_kernels": res.n_kernels,
         "phi": res.cfg.phi_m2,
         "phi_units": "m^2, dmpplus.mse (mean over samples and over x, y)",
-        "demo_rate_hz": res.cfg.rate_hz,
+        "demo_rate_hz": int(res.cfg.rate_hz) if float(res.cfg.rate_hz).is_integer() else res.cfg.rate_hz,
         "updated_kernels": res.updated_kernels,
         "updated_fraction": len(res.updated_kernels) / res.n_kernels,
         "segment_s": [float(res.partial_on_movement_t[0]), float(res.partial_on_movement_t[-1])],
         "segment_fraction": float((res.partial_on_movement_t[-1] - res.partial_on_movement_t[0]) / res.cfg.duration_s),
         "mse_by_n": {str(k): v for k, v in res.mse_by_n.items()},
         "methods": methods,
-        "mse_units": "m^2: squared Euclidean distance to the adapted demonstration, averaged over its samples",
+        "mse_units": "m^2: eq. (10) as dmpplus.mse, squared error to the adapted demonstration averaged over "
+        "its samples and over x, y (the units of phi); *_rms_mm is the RMS Euclidean distance",
         "teaching": {"learning": res.learning.metrics(), "adaptation": res.adaptation.metrics()},
         "phase_time_s": res.phase_time_s,
         "runtime_s": runtime_s,
@@ -253,56 +263,81 @@ def metrics_dict(res: Results, runtime_s: float) -> dict:
 
 
 # ---------------------------------------------------------------- figures
-def figures(res: Results, out: Path) -> None:
+def _colors() -> dict[str, tuple[float, float, float]]:
+    """One colour per method, the same as in the Rerun recording."""
+    from .recording import METHOD_COLORS
+
+    return {k: tuple(c / 255 for c in rgb) for k, rgb in METHOD_COLORS.items()}
+
+
+def figures(res: Results, metrics: dict, out: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     mm = 1e3
-    fig, ax = plt.subplots(1, 2, figsize=(12, 4.2))
+    col = _colors()
+    fig, ax = plt.subplots(1, 2, figsize=(12, 4.6))
     ax[0].plot(mm * res.demo[:, 0], mm * res.demo[:, 1], "k", lw=1.5, label="original demonstration")
-    ax[0].plot(mm * res.partial[:, 0], mm * res.partial[:, 1], "C1", lw=2, label="partial demonstration")
-    ax[0].set(xlabel="x [mm]", ylabel="y [mm]", title="Fig. 4a: kinesthetic demonstrations", aspect="equal")
-    ax[0].legend(loc="lower left", fontsize=8)
-    ax[1].plot(mm * res.adapted[:, 0], mm * res.adapted[:, 1], "C2", lw=1.5, label="adapted (segment replaced)")
+    ax[0].plot(mm * res.partial[:, 0], mm * res.partial[:, 1], color="C1", lw=2, label="partial demonstration (right lobe at 60 %)")
+    ax[0].set(xlabel="x [mm]", ylabel="y [mm]", title="Fig. 4a: kinesthetic demonstrations (50 Hz encoders)", aspect="equal")
     ax[1].plot(mm * res.demo[:, 0], mm * res.demo[:, 1], "k:", lw=1, label="original")
-    ax[1].set(xlabel="x [mm]", ylabel="y [mm]", title="Fig. 4b: adapted trajectory (smaller right half)", aspect="equal")
-    ax[1].legend(loc="lower left", fontsize=8)
+    ax[1].plot(mm * res.adapted[:, 0], mm * res.adapted[:, 1], color="C2", lw=1.5, label="adapted (segment replaced)")
+    ax[1].set(xlabel="x [mm]", ylabel="y [mm]", title="Fig. 4b: the adapted trajectory", aspect="equal")
+    for a in ax:
+        a.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2, fontsize=8, frameon=False)
     fig.tight_layout()
     save_figure(fig, out / "fig4_demonstrations.png")
 
-    labels = {"dmpplus_update": "DMP+ update (Alg. 1)", "dmpplus_batch": "DMP+ batch", "dmp_batch": "DMP batch"}
-    fig, ax = plt.subplots(2, 3, figsize=(15, 7.5), gridspec_kw={"height_ratios": [2.2, 1]})
-    for j, name in enumerate(METHODS):
-        d = res.drawings[name]
-        a = ax[0, j]
-        a.plot(mm * res.adapted[:, 0], mm * res.adapted[:, 1], color="0.6", lw=4, alpha=0.5, label="adapted demonstration")
-        a.plot(mm * d.drawn[:, 0], mm * d.drawn[:, 1], "C0" if j < 2 else "C3", lw=0.8, label="ink (contact points)")
-        a.set(title=labels[name], xlabel="x [mm]", ylabel="y [mm]", aspect="equal")
-        a.legend(loc="lower left", fontsize=7)
-    for j, name in enumerate(METHODS):
-        d = res.drawings[name]
-        inside = (d.drawn_t >= 0) & (d.drawn_t <= res.demo_t[-1])
-        ink_at = np.column_stack([np.interp(res.demo_t, d.drawn_t[inside], d.drawn[inside, k]) for k in range(2)])
-        ax[1, 0].plot(res.demo_t, mm * np.linalg.norm(ink_at - res.adapted, axis=1), label=labels[name])
     seg = res.partial_on_movement_t
-    ax[1, 0].axvspan(seg[0], seg[-1], color="C1", alpha=0.1, label="updated segment")
-    ax[1, 0].set(xlabel="t [s]", ylabel="ink error [mm]", title="distance to the adapted demonstration", yscale="log")
-    ax[1, 0].legend(fontsize=7)
+    fig = plt.figure(figsize=(16, 9))
+    gs = fig.add_gridspec(2, 4, height_ratios=[1.5, 1])
+    inks = {}
+    for j, name in enumerate(METHODS):
+        d = res.drawings[name]
+        m = metrics["methods"][name]
+        inks[name] = ink_on_clock(res.demo_t, d.drawn_t, d.drawn)
+        a = fig.add_subplot(gs[0, j])
+        a.plot(mm * res.adapted[:, 0], mm * res.adapted[:, 1], color="0.75", lw=5, label="adapted demonstration")
+        a.plot(mm * d.drawn[:, 0], mm * d.drawn[:, 1], color=col[name], lw=0.9, label="ink (contact points)")
+        a.set(title=f"{LABELS[name]}\nink {m['drawn_rms_mm']:.2f} mm RMS from the demonstration",
+              xlabel="x [mm]", ylabel="y [mm]", aspect="equal")
+        a.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, fontsize=8, frameon=False)
+    a = fig.add_subplot(gs[0, 3])  # zoom on the modified lobe and its joins
+    a.plot(mm * res.adapted[:, 0], mm * res.adapted[:, 1], color="0.75", lw=6)
+    for name in METHODS:
+        d = res.drawings[name]
+        a.plot(mm * d.drawn[:, 0], mm * d.drawn[:, 1], color=col[name], lw=1, label=LABELS[name])
+    a.set(xlim=(-35, 65), ylim=(-40, 40), title="zoom: the redrawn lobe and its joins", xlabel="x [mm]", aspect="equal")
+    a.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=1, fontsize=8, frameon=False)
+    a = fig.add_subplot(gs[1, :2])
+    for name in METHODS:
+        a.plot(res.demo_t, mm * np.linalg.norm(inks[name] - res.adapted, axis=1), color=col[name], lw=1, label=LABELS[name])
+    a.axvspan(seg[0], seg[-1], color="0.85", zorder=0, label="modified segment")
+    a.set(xlabel="t [s] (movement clock)", ylabel="ink error [mm]", yscale="log",
+          title="distance of the ink to the adapted demonstration, sample by sample")
+    a.legend(fontsize=8, ncol=2)
     for k, axis in enumerate("xy"):
-        a = ax[1, 1 + k]
-        a.plot(res.demo_t, mm * res.adapted[:, k], color="0.6", lw=4, alpha=0.5, label="adapted")
+        a = fig.add_subplot(gs[1, 2 + k])
+        a.plot(res.demo_t, mm * res.adapted[:, k], color="0.75", lw=4, label="adapted")
         for name in METHODS:
-            a.plot(res.demo_t, mm * res.rollouts[name][:, k], lw=1, label=labels[name])
+            a.plot(res.demo_t, mm * res.rollouts[name][:, k], color=col[name], lw=1, label=LABELS[name])
+        a.axvspan(seg[0], seg[-1], color="0.92", zorder=0)
         a.set(xlabel="t [s]", ylabel=f"{axis} [mm]", title=f"commanded {axis}(t)")
         a.legend(fontsize=7)
+    fig.suptitle(
+        f"Fig. 5: production — N = {metrics['n_kernels']}, the update re-learned {len(metrics['updated_kernels'])} kernels "
+        f"({metrics['segment_fraction']:.0%} of the movement modified)"
+    )
     fig.tight_layout()
     save_figure(fig, out / "fig5_reproductions.png")
 
 
 def write_outputs(res: Results, out: Path, t_start: float) -> dict:
-    figures(res, out)
+    """Measure everything first (so a bad drawing fails before any file is written), then write."""
+    metrics = metrics_dict(res, 0.0)
+    figures(res, metrics, out)
     arrays = {
         "demo_t": res.demo_t,
         "demo": res.demo,
@@ -342,7 +377,7 @@ def write_outputs(res: Results, out: Path, t_start: float) -> dict:
             updated_window_s=(float(res.partial_on_movement_t[0]), float(res.partial_on_movement_t[-1])),
             frame_rate_hz=res.cfg.frame_rate_hz,
         )
-    metrics = metrics_dict(res, time.perf_counter() - t_start)  # everything but this last write
+    metrics["runtime_s"] = time.perf_counter() - t_start  # everything but this last write
     write_json(out / "metrics.json", metrics)  # last, so a finished metrics.json means a finished run
     return metrics
 
@@ -387,8 +422,8 @@ def summary_table(metrics: dict) -> str:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m experiments.figure_eight", description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="output folder (new or empty, unless --overwrite)")
-    p.add_argument("--overwrite", action="store_true", help="allow writing into a non-empty --out")
-    p.add_argument("--seed", type=int, default=0, help="seed of the simulated person (default 0)")
+    p.add_argument("--overwrite", action="store_true", help="write into a non-empty --out (this run's outputs are replaced)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the simulated person, >= 0 (default 0)")
     p.add_argument("--phi", type=float, default=Config.phi_m2, help="eq. (10) threshold in m^2 (default %(default)s)")
     p.add_argument("--control", choices=("servo", "computed_torque"), default=Config.control,
                    help="arm control during production and teaching (default %(default)s)")
@@ -397,21 +432,31 @@ def main(argv=None) -> int:
     p.add_argument("--save-baseline", metavar="FILE", help="also write the CI regression baseline (drawn-path MSE per method) to FILE")
     args = p.parse_args(argv)
     t0 = time.perf_counter()
+    res = None
     try:
         if not np.isfinite(args.phi) or args.phi <= 0:
             raise ExperimentError(f"--phi must be a positive number; got {args.phi}")
+        if args.seed < 0:
+            raise ExperimentError(f"--seed must be >= 0; got {args.seed}")
+        if args.save_baseline and not Path(args.save_baseline).resolve().parent.is_dir():
+            raise ExperimentError(f"--save-baseline {args.save_baseline}: folder {Path(args.save_baseline).parent} does not exist")
         out = prepare_out_dir(args.out, args.overwrite)
-        stale = out / "metrics.json"
-        if stale.exists():
-            stale.unlink()  # never leave an older run's metrics beside a newer run's partial outputs
+        for name in OUTPUTS:  # never leave an older run's file beside this run's
+            (out / name).unlink(missing_ok=True)
         cfg = Config(seed=args.seed, phi_m2=args.phi, control=args.control, record=not args.no_recording)
         res = run(cfg, progress=not args.quiet)
-        metrics = write_outputs(res, out, t0)
+        with _Phase("outputs", res):
+            res.bar.set_postfix_str("figures, paths, recording")
+            metrics = write_outputs(res, out, t0)
+            res.bar.update()
+            if args.save_baseline:
+                write_json(args.save_baseline, baseline_of(metrics))
     except ExperimentError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    if args.save_baseline:
-        write_json(args.save_baseline, baseline_of(metrics))
+    finally:
+        if res is not None and getattr(res, "bar", None) is not None:
+            res.bar.close()
     print(summary_table(metrics))
     print(f"wrote {out}/metrics.json, paths.npz, fig4_demonstrations.png, fig5_reproductions.png"
           + ("" if args.no_recording else ", figure_eight.rrd (open with: rerun " + str(out / "figure_eight.rrd") + ")"))

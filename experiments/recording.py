@@ -9,7 +9,7 @@ The file holds, on one timeline ``time`` (seconds on each movement's own clock):
   the commanded path on the table, the ink appearing as it is drawn, joint angles
   ``joints/q1..q7`` and the pen force ``pen_force_n``.
 - ``demos/...``: the demonstrations, rollouts and inks in the table's drawing frame (2-D).
-- ``forcing/<name>/x|y``: forcing terms as time series.
+- ``forcing/x|y/<name>``: forcing terms as time series, one view per axis, coloured by method.
 
 Each body's primitives are logged once, static, under ``<phase>/robot/<body>/<geom>``; the
 body's pose ``world_T_body`` is a ``Transform3D`` on ``<phase>/robot/<body>``, sent as
@@ -259,7 +259,10 @@ def _blueprint(methods: list[str], window_s: tuple[float, float], world_T_table:
                 rrb.Tabs(*joints),
                 rrb.TimeSeriesView(name="pen force (N)", origin="production",
                                    contents=[f"+ /production/{m}/pen_force_n" for m in methods]),
-                rrb.TimeSeriesView(name="forcing terms", origin="forcing"),
+                rrb.Tabs(
+                    rrb.TimeSeriesView(name="forcing term x", origin="forcing/x"),
+                    rrb.TimeSeriesView(name="forcing term y", origin="forcing/y"),
+                ),
                 row_shares=[3, 2, 2, 2],
             ),
             column_shares=[3, 2],
@@ -325,10 +328,10 @@ def write_recording(
         for m in methods:
             _log_production(w, m, productions[m], colors[m], frame_rate_hz, jcolors)
         _log_demos(w, demo, adapted, adapted_t, adaptation, rollouts, productions, colors, (w0, w1), frame_rate_hz)
-        for name, (ft, f) in forcing.items():
+        for i, (name, (ft, f)) in enumerate(forcing.items()):
+            shade = colors.get(name, (30, 30, 30) if "target" in name else _PALETTE[i % len(_PALETTE)])
             for k, axis in enumerate("xy"):
-                shade = (40, 110, 220) if axis == "x" else (230, 120, 20)
-                w.scalars(f"forcing/{name}/{axis}", ft, np.asarray(f)[:, k], f"{name} {axis}", shade)
+                w.scalars(f"forcing/{axis}/{name}", ft, np.asarray(f)[:, k], f"{name} {axis}", shade)
         rec.flush()
         rec.disconnect()
         umask = os.umask(0)

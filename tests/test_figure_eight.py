@@ -101,3 +101,23 @@ def test_failed_phase_is_named(tmp_path, monkeypatch, capsys):
     assert "phase 'learning' failed" in err and "no kernels today" in err
     assert not (tmp_path / "x" / "metrics.json").exists()
     assert dmpplus.select_n_kernels is not broken
+
+
+def test_overwrite_replaces_every_output_of_an_older_run(tmp_path, monkeypatch):
+    for name in figure_eight.OUTPUTS:
+        (tmp_path / name).write_text("from an older run")
+
+    def boom(*a, **k):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(figure_eight, "write_npz", boom)
+    assert figure_eight.main(["--out", str(tmp_path), "--overwrite", "--quiet", "--no-recording"]) == 2
+    left = {p.name for p in tmp_path.iterdir()}
+    assert not left & set(figure_eight.OUTPUTS) - {"fig4_demonstrations.png", "fig5_reproductions.png"}
+    assert "metrics.json" not in left
+
+
+def test_failure_while_writing_names_the_outputs_phase(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(figure_eight, "write_npz", lambda *a, **k: (_ for _ in ()).throw(OSError("disk full")))
+    assert figure_eight.main(["--out", str(tmp_path / "y"), "--quiet", "--no-recording"]) == 2
+    assert "phase 'outputs' failed: OSError: disk full" in capsys.readouterr().err

@@ -88,7 +88,7 @@ def test_demos_inks_series_and_forcing_are_present(recording):
         expected += [f"/production/{m}/ink", f"/production/{m}/commanded", f"/production/{m}/pen_force_n",
                      f"/demos/ink/{m}", f"/demos/rollout/{m}"]
         expected += [f"/production/{m}/joints/q{j}" for j in range(1, 8)]
-    expected += [f"/forcing/{n}/{a}" for n in ("target", "learned") for a in "xy"]
+    expected += [f"/forcing/{a}/{n}" for n in ("target", "learned") for a in "xy"]
     missing = [e for e in expected if e not in ents]
     assert not missing, missing
 
@@ -107,7 +107,7 @@ def test_series_cover_the_simulation(recording, inputs):
     res = inputs["productions"]["dmpplus_batch"]
     ents = recording_entities(recording)
     assert ents["/production/dmpplus_batch/pen_force_n"] >= len(res.sim_t)
-    assert ents["/forcing/target/x"] >= len(inputs["demo_t"])
+    assert ents["/forcing/x/target"] >= len(inputs["demo_t"])
 
 
 def test_recorded_pen_tip_touches_the_table_along_the_commanded_path(recording, inputs):
