@@ -89,14 +89,48 @@ def model_from_dict(data: Any, source: str, expected=None):
         for k, typ in _OPTIONAL.items():
             if raw.get(k) is not None:
                 state[k] = np.asarray(raw[k], dtype=typ)
-    except (KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise DMPError(f"{source} is a corrupted {kind} model file: {type(exc).__name__}: {exc}") from None
-    n = state["centers"].shape
-    w = state["weights"]
-    if state["widths"].shape != n or w.ndim != 2 or w.shape[0] != n[0] or (cls is DMPPlus and state["biases"].shape != w.shape):
-        raise DMPError(f"{source} is a corrupted {kind} model file: parameter shapes disagree")
+    _check_state(state, cls, kind, source)
     model._state = state
     return model
+
+
+def _check_state(state: dict, cls, kind: str, source: str) -> None:
+    """Refuse a state that could not have been written by :func:`save_model`."""
+
+    def bad(why: str):
+        raise DMPError(f"{source} is a corrupted {kind} model file: {why}")
+
+    for k in ("centers", "widths", "weights", "start", "goal", "z0"):
+        if state[k] is None:
+            bad(f"{k!r} is missing")
+    if cls._has_bias and state["biases"] is None:
+        bad("'biases' is missing")
+    arrays = [k for k in (*_ARRAYS, *_OPTIONAL) if state.get(k) is not None]
+    for k in arrays:
+        if not np.all(np.isfinite(state[k])):
+            bad(f"{k!r} holds non-finite values")
+    n = state["centers"].shape
+    w = state["weights"]
+    if len(n) != 1 or state["widths"].shape != n or w.ndim != 2 or w.shape[0] != n[0]:
+        bad("parameter shapes disagree")
+    if state.get("biases") is not None and state["biases"].shape != w.shape:
+        bad("parameter shapes disagree")
+    d = w.shape[1]
+    for k in ("start", "goal", "z0", "spring_offset"):
+        if state.get(k) is not None and state[k].shape != (d,):
+            bad(f"{k!r} must have {d} entries, like the weights")
+    if state["one_dim"] and d != 1:
+        bad("marked one-dimensional but holds several dimensions")
+    if not (state["dt"] > 0 and state["duration"] > 0 and state["n_samples"] >= 2):
+        bad("dt, duration and n_samples must be positive")
+    if np.any(state["widths"] <= 0) or np.any(np.diff(state["centers"]) >= 0):
+        bad("widths must be positive and centres decreasing")
+
+
+def _no_constants(name: str):
+    raise ValueError(f"{name} is not allowed in a model file")
 
 
 def load_model(path, expected=None):
@@ -105,7 +139,7 @@ def load_model(path, expected=None):
     if not path.is_file():
         raise DMPError(f"no model file at {path}")
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        data = json.loads(path.read_text(encoding="utf-8"), parse_constant=_no_constants)
+    except (UnicodeDecodeError, ValueError) as exc:
         raise DMPError(f"{path} is not a readable dmpplus model file (invalid JSON: {exc})") from None
     return model_from_dict(data, str(path), expected)

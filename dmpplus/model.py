@@ -51,6 +51,7 @@ class _MovementPrimitive:
         self.alpha_x = v.positive_float(self.alpha_z / 3.0 if alpha_x is None else alpha_x, "alpha_x")
         self._state: dict[str, Any] | None = None
         self._reproduction: np.ndarray | None = None  # cached rollout on the training grid, (P, D)
+        self._online: dict[str, Any] | None = None  # partial_fit's running moments
 
     # ------------------------------------------------------------------ parameters
     @property
@@ -208,6 +209,7 @@ class _MovementPrimitive:
             "n_samples": int(t.shape[0]),
             "one_dim": bool(was_1d),
         }
+        self._online = None  # a batch fit ends any online (partial_fit) learning
         self._after_fit()
         return self
 
@@ -266,11 +268,12 @@ class _MovementPrimitive:
         x = phase(np.arange(f.shape[0]) * dt, duration, self.alpha_x)
         return x, (f[:, 0] if was_1d else f)
 
-    def _endpoints(self, s, start, goal, start_velocity):
+    def _endpoints(self, s, start, goal, start_velocity, tau: float):
+        """Start, goal and initial scaled velocity ``z0 = tau * dy/dt`` for a playback of duration ``tau``."""
         d = s["weights"].shape[1]
         y0 = s["start"] if start is None else v.point(start, d, "start")
         g = s["goal"] if goal is None else v.point(goal, d, "goal")
-        z0 = s["z0"] if start_velocity is None else s["duration"] * v.point(start_velocity, d, "start_velocity")
+        z0 = s["z0"] if start_velocity is None else tau * v.point(start_velocity, d, "start_velocity")
         return y0, g, z0
 
     def rollout(self, t=None, *, start=None, goal=None, duration=None, start_velocity=None) -> np.ndarray:
@@ -295,7 +298,7 @@ class _MovementPrimitive:
                 duration = s["duration"]
         t = v.time_vector(t, min_samples=2)
         tau = float(t[-1] - t[0]) if duration is None else v.positive_float(duration, "duration")
-        y0, g, z0 = self._endpoints(s, start, goal, start_velocity)
+        y0, g, z0 = self._endpoints(s, start, goal, start_velocity, tau)
         x = phase(t - t[0], tau, self.alpha_x)
         f = self._drive(x, s)
         if v.is_uniform(t):
@@ -313,7 +316,7 @@ class _MovementPrimitive:
         """A closed-loop integrator: advance one Euler step at a time, with a coupling term."""
         s = self._require_fitted("stepper")
         tau = s["duration"] if duration is None else v.positive_float(duration, "duration")
-        y0, g, z0 = self._endpoints(s, start, goal, start_velocity)
+        y0, g, z0 = self._endpoints(s, start, goal, start_velocity, tau)
         return DMPStepper(self, y0, z0, g, tau)
 
     # ------------------------------------------------------------------ persistence
@@ -422,7 +425,7 @@ class DMPPlus(_MovementPrimitive):
     def __init__(self, n_kernels: int = 10, *, truncation: float = 3.0, epsilon: float = 1e-8, **kwargs) -> None:
         super().__init__(n_kernels, **kwargs)
         self.truncation = v.positive_float(truncation, "truncation (K of eq. 12)")
-        self.epsilon = v.nonnegative_float(epsilon, "epsilon")
+        self.epsilon = v.positive_float(epsilon, "epsilon (eq. 5; > 0 keeps f finite where no kernel is active)")
 
     def _hyper(self) -> dict[str, Any]:
         h = super()._hyper()

@@ -39,7 +39,7 @@ def _start(model, t, y2, duration, one_dim) -> dict[str, Any]:
     duration = v.positive_float(duration, "duration")
     if t.shape[0] < 2:
         raise DMPError("the first chunk needs at least 2 samples (to know the time step)")
-    dt = v.require_uniform(t, "t_chunk")
+    dt = v.require_uniform(t, "t_chunk") if t.shape[0] > 2 else float(t[1] - t[0])
     centers, widths = place_kernels(model._n_kernels_config, model.alpha_x, model.width)
     d = y2.shape[1]
     return {
@@ -61,7 +61,11 @@ def _start(model, t, y2, duration, one_dim) -> dict[str, Any]:
 
 
 def partial_fit(model, t_chunk, y_chunk, *, duration=None, goal=None, forgetting: float = 1.0):
-    """Add a chunk of a demonstration to ``model`` (a DMP or DMPPlus with ``fit="lwr"``); returns it."""
+    """Add a chunk of a demonstration to ``model`` (a DMP or DMPPlus with ``fit="lwr"``); returns it.
+
+    A model fitted in batch (or loaded) has no online state: its first ``partial_fit`` starts a
+    new online fit, with a :class:`DMPWarning`. A refused chunk leaves the online state as it was.
+    """
     if model.fit_mode != "lwr":
         raise DMPError(f"partial_fit supports fit='lwr' (recursive LWR); this model has fit={model.fit_mode!r}")
     forgetting = v.positive_float(forgetting, "forgetting")
@@ -69,33 +73,43 @@ def partial_fit(model, t_chunk, y_chunk, *, duration=None, goal=None, forgetting
         raise DMPError(f"forgetting must be in (0, 1]; got {forgetting}")
     t = v.time_vector(t_chunk, "t_chunk", min_samples=1)
     y2, one_dim = v.samples(y_chunk, t.shape[0], "y_chunk")
-    o = getattr(model, "_online", None)
-    if o is None:
+    old = getattr(model, "_online", None)
+    if old is None:
+        if model.is_fitted:
+            warnings.warn(
+                "partial_fit on a model fitted in batch (or loaded) starts a new online fit; its parameters are replaced",
+                DMPWarning,
+                stacklevel=3,
+            )
         o = _start(model, t, y2, duration, one_dim)
+        restart = False
     else:
+        o = dict(old)  # checked and updated on a copy: a refused chunk changes nothing
         if y2.shape[1] != o["tail_y"].shape[1]:
             raise DMPError(f"y_chunk must have {o['tail_y'].shape[1]} dimension(s), like the earlier chunks; got {y2.shape[1]}")
         if duration is not None and v.positive_float(duration, "duration") != o["duration"]:
             raise DMPError(f"duration was given as {o['duration']} s before; it cannot change between chunks")
-        if t.shape[0] > 1 and abs(np.diff(t).mean() - o["dt"]) > 1e-6 * o["dt"]:
-            raise DMPError(f"t_chunk must keep the time step dt = {o['dt']:.6g} s of the first chunk")
+        if t.shape[0] > 1 and np.max(np.abs(np.diff(t) - o["dt"])) > 1e-6 * o["dt"]:
+            raise DMPError(f"t_chunk must keep the uniform time step dt = {o['dt']:.6g} s of the first chunk")
         expected = (o["tail_t"][-1] + o["dt"]) if o["tail_t"].size else None
-        if abs(t[0] - o["t0"]) <= 1e-6 * o["dt"] and expected is not None and t[0] < expected - 0.5 * o["dt"]:
-            # a new repetition of the movement: targets never cross repetitions
-            o["tail_t"], o["tail_y"], o["n_in_rep"] = np.zeros(0), np.zeros((0, y2.shape[1])), 0
-            o["first"] = y2[:2].copy()
-        elif expected is not None and abs(t[0] - expected) > 1e-6 * o["dt"]:
+        restart = abs(t[0] - o["t0"]) <= 1e-6 * o["dt"] and expected is not None and t[0] < expected - 0.5 * o["dt"]
+        if not restart and expected is not None and abs(t[0] - expected) > 1e-6 * o["dt"]:
             raise DMPError(
                 f"t_chunk must continue the demonstration at t = {expected:.6g} s "
                 f"(or restart at t0 = {o['t0']:.6g} s for a new repetition); got t_chunk[0] = {t[0]:.6g}"
             )
     if o["forgetting"] is not None and forgetting != o["forgetting"]:
         raise DMPError(f"forgetting was {o['forgetting']} in earlier chunks; it cannot change")
-    o["forgetting"] = forgetting
-    if goal is not None:
-        o["goal"] = v.point(goal, y2.shape[1], "goal")
-    if o["first"].shape[0] < 2:
+    new_goal = None if goal is None else v.point(goal, y2.shape[1], "goal")
+    # every check passed: from here on the chunk is taken
+    if restart:  # a new repetition of the movement: targets never cross repetitions
+        o["tail_t"], o["tail_y"], o["n_in_rep"] = np.zeros(0), np.zeros((0, y2.shape[1])), 0
+        o["first"] = y2[:2].copy()
+    elif o["first"].shape[0] < 2 and old is not None:
         o["first"] = np.vstack([o["first"], y2[: 2 - o["first"].shape[0]]])
+    o["forgetting"] = forgetting
+    if new_goal is not None:
+        o["goal"] = new_goal
 
     yy = np.vstack([o["tail_y"], y2])
     tt = np.concatenate([o["tail_t"], t])
@@ -113,8 +127,8 @@ def partial_fit(model, t_chunk, y_chunk, *, duration=None, goal=None, forgetting
     else:
         o["tail_y"], o["tail_t"] = yy.copy(), tt.copy()
     o["last"] = y2[-1].copy()
-    model._online = o
     _solve(model, o)
+    model._online = o
     return model
 
 

@@ -134,8 +134,11 @@ def global_least_squares(
         return g, rhs
 
     g, rhs = gram_and_rhs(None)
-    scale = np.sqrt(np.maximum(np.diag(g), np.finfo(float).tiny))
-    g_s = g / np.outer(scale, scale) + np.diag(ridge / scale**2)
+    g = g + ridge * np.eye(g.shape[0])
+    diag = np.diag(g)
+    # equilibrate; a column with no data (zero diagonal) keeps scale 1 and gets the minimum-norm 0
+    scale = np.sqrt(np.where(diag > 1e-300 * max(float(diag.max()), 1e-300), diag, 1.0))
+    g_s = g / np.outer(scale, scale)
 
     def solve(b):
         return scipy.linalg.lstsq(g_s, b / scale[:, None], cond=1e-15, lapack_driver="gelsd")[0] / scale[:, None]

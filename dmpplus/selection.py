@@ -25,12 +25,18 @@ def select_n_kernels(t, y, phi: float, *, n_max: int = 100, n_min: int = 2, kind
     ``kind`` is the model class (default :class:`~dmpplus.DMPPlus`); ``model_options`` go to its
     constructor. Raises :class:`DMPError` naming the best ``N`` found when none meets ``phi``.
     """
-    from .model import DMPPlus
+    from .model import DMPPlus, _MovementPrimitive
 
     kind = DMPPlus if kind is None else kind
+    if not (isinstance(kind, type) and issubclass(kind, _MovementPrimitive)):
+        raise DMPError(f"kind must be the class DMPPlus or DMP (not an instance or a name); got {kind!r}")
+    if "n_kernels" in model_options:
+        raise DMPError("select_n_kernels chooses n_kernels itself; give n_min and n_max instead")
     phi = v.positive_float(phi, "phi")
     n_min = v.kernel_count(n_min, "n_min")
-    n_max = v.kernel_count(n_max, "n_max", minimum=n_min)
+    n_max = v.kernel_count(n_max, "n_max")
+    if n_max < n_min:
+        raise DMPError(f"n_max must be >= n_min; got n_min = {n_min}, n_max = {n_max}")
     tried: dict[int, float] = {}
     for n in range(n_min, n_max + 1):
         model = kind(n, **model_options).fit(t, y)

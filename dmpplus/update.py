@@ -132,8 +132,16 @@ def _splice(repro, grid, t_seg, y_seg, k_l, k_m, blend, at_start, at_end):
     return old + w[:, None] * (seg - old)
 
 
-def _placed_in_range(c_first: float, c_last: float, n: int, alpha_x: float, width: float, tau: float):
-    """``n`` kernels evenly spaced in time between two centres, widths by eq. (11) on that spacing."""
+def _placed_in_range(c_first: float, c_last: float, n: int, alpha_x: float, width: float, tau: float,
+                     window: tuple[float, float], phase_end: float):
+    """``n`` kernels evenly spaced in time between two centres, widths by eq. (11) on that spacing.
+
+    When the range is a single kernel (``c_first == c_last``) the new kernels share its window
+    ``window = (x_low, x_high)`` instead, clipped to the movement's phase range.
+    """
+    if c_first <= c_last:
+        hi, lo = min(1.0, window[1]), max(phase_end, window[0])
+        c_first, c_last = hi, lo
     t_first, t_last = -np.log(c_first) * tau / alpha_x, -np.log(c_last) * tau / alpha_x
     c = np.exp(-alpha_x * np.linspace(t_first, t_last, n) / tau)
     c[0], c[-1] = c_first, c_last
@@ -152,7 +160,7 @@ def _relearn(model, s, centers, widths, weights, biases, lo, hi, x, f, method, r
         w, b = solve_lwr_with_bias(lwr_moments(x, f, basis), centers[idx])
     else:
         theta = truncation_radius(widths, model.truncation)
-        near = np.flatnonzero((centers - theta <= x[0]) & (centers + theta >= x[-1]))
+        near = np.union1d(np.flatnonzero((centers - theta <= x[0]) & (centers + theta >= x[-1])), idx)
         fixed = near[(near < lo) | (near > hi)]
         psi_all = model._basis(x, centers[near], widths[near])
         den = psi_all.sum(axis=1) + model.epsilon
@@ -209,7 +217,8 @@ def _position_fit(design, delta_f, position, ridge):
         g1 = lfilter([1.0], filt_a, z, zi=[c1, -c2])[0]
         g2 = lfilter([1.0], filt_a, z, zi=[-c2, 0.0])[0]
         gram = np.array([[g1 @ g1, g1 @ g2], [g1 @ g2, g2 @ g2]])
-        chol = np.linalg.cholesky(gram + 1e-300 * np.eye(2)).T  # chol.T @ chol = gram
+        evals, evecs = np.linalg.eigh(gram)  # a square root that tolerates a rank-1 tail (one sample)
+        chol = np.sqrt(np.clip(evals, 0.0, None))[:, None] * evecs.T  # chol.T @ chol = gram
         state = np.vstack([jac[-1], jac[-2]])  # (2, 2n)
         drift_state = position["tail_drift_state"]  # (2, D): the moved start's response at the range end
         rows = np.vstack([rows, chol @ state])
@@ -252,6 +261,8 @@ def update(
     n_samples, dt, tau = s["n_samples"], s["dt"], s["duration"]
     grid = s["t0"] + np.arange(n_samples) * dt
     repro = model._training_reproduction()
+    if align_tol is not None:
+        align_tol = v.positive_float(align_tol, "align_tol")
     if clock == "own":
         t_seg = align_to_movement(t_seg, y_seg, grid, repro, align_tol)
     tol = 1e-9 * max(1.0, abs(grid[-1]))
@@ -301,7 +312,15 @@ def update(
             c, h = centers.copy(), widths.copy()
             wts, bs = s["weights"].copy(), s["biases"].copy()
         else:
-            c_new, h_new = _placed_in_range(centers[i_min], centers[i_max], n_range, model.alpha_x, model.width, tau)
+            # (used when one kernel is touched) its window, kept between the neighbouring centres
+            upper = centers[i_min] + theta[i_min] if i_min == 0 else min(centers[i_min] + theta[i_min], 0.5 * (centers[i_min - 1] + centers[i_min]))
+            lower = centers[i_max] - theta[i_max] if i_max == len(centers) - 1 else max(centers[i_max] - theta[i_max], 0.5 * (centers[i_max] + centers[i_max + 1]))
+            window = (lower, upper)
+            c_new, h_new = _placed_in_range(
+                centers[i_min], centers[i_max], n_range, model.alpha_x, model.width, tau, window, model.phase_end
+            )
+            if not (np.all(np.isfinite(h_new)) and np.all(np.diff(c_new) < 0)):
+                raise DMPError(f"cannot place {n_range} kernels in the re-learned phase range; lower max_kernels")
             c = np.concatenate([centers[:i_min], c_new, centers[i_max + 1 :]])
             h = np.concatenate([widths[:i_min], h_new, widths[i_max + 1 :]])
             pad = np.zeros((n_range, d))
@@ -309,6 +328,11 @@ def update(
             bs = np.concatenate([s["biases"][:i_min], pad, s["biases"][i_max + 1 :]])
         i_max_now = i_min + n_range - 1
         lo, hi = range_samples(c, h)
+        if hi < lo:
+            raise DMPError(
+                "the re-learned kernels model no sample of the demonstration's grid "
+                f"(only {n_samples} samples); give a longer segment or a model with fewer kernels"
+            )
         seg_z = z[lo : hi + 3]
         f, z0 = forcing_targets(seg_z, dt, tau, spring, model.alpha_z, model.beta_z)
         position = None
@@ -332,8 +356,8 @@ def update(
             }
         _relearn(model, s, c, h, wts, bs, i_min, i_max_now, x_grid[lo : hi + 1], f, method, ridge, position)
         new = type(model)(**model.get_params())
-        state = dict(s)
-        state.update(centers=c, widths=h, weights=wts, biases=bs, start=start, goal=goal)
+        state = {k: (val.copy() if isinstance(val, np.ndarray) else val) for k, val in s.items()}
+        state.update(centers=c, widths=h, weights=wts, biases=bs, start=start.copy(), goal=goal.copy())
         if at_end or "spring_offset" in s:
             state["spring_offset"] = spring - goal
         if at_start:

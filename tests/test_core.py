@@ -343,3 +343,36 @@ def test_random_smooth_demos_are_reproduced_and_dmpplus_wins(demo):
     assert mse(y, plus) < 1e-3 * scale + 1e-12
     assert mse(y, plus) < mse(y, classic) + 1e-15
     assert np.allclose(plus[0], y[0]) and np.abs(plus[-1] - y[-1]).max() < 1e-2 * (np.ptp(y) + 1e-9)
+
+
+def test_start_velocity_is_in_units_per_second_at_any_duration(grid):
+    m = DMPPlus(10).fit(grid, minimum_jerk(grid))
+    assert m.stepper(duration=2.0, start_velocity=0.5).velocity == pytest.approx([0.5])
+    y = m.rollout(np.linspace(0.0, 2.0, 2001), start_velocity=0.5)
+    assert (y[1] - y[0]) / 1e-3 == pytest.approx(0.5, rel=1e-9)
+
+
+def test_zero_epsilon_is_refused():
+    with pytest.raises(DMPError, match="epsilon"):
+        DMPPlus(10, epsilon=0.0)
+
+
+def test_select_n_kernels_checks_its_arguments(grid):
+    y = minimum_jerk(grid)
+    with pytest.raises(DMPError, match="kind must be"):
+        dmpplus.select_n_kernels(grid, y, 1e-3, kind="DMP")
+    with pytest.raises(DMPError, match="chooses n_kernels"):
+        dmpplus.select_n_kernels(grid, y, 1e-3, n_kernels=5)
+
+
+def test_load_refuses_missing_and_non_finite_parameters(tmp_path, grid):
+    m = DMPPlus(5).fit(grid, minimum_jerk(grid))
+    m.save(tmp_path / "m.json")
+    data = json.loads((tmp_path / "m.json").read_text())
+    data["state"]["biases"] = None
+    (tmp_path / "a.json").write_text(json.dumps(data))
+    with pytest.raises(DMPError, match="'biases' is missing"):
+        DMPPlus.load(tmp_path / "a.json")
+    (tmp_path / "b.json").write_text((tmp_path / "m.json").read_text().replace('"dt": ', '"dt": NaN, "x": ', 1))
+    with pytest.raises(DMPError, match="NaN"):
+        DMPPlus.load(tmp_path / "b.json")

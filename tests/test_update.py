@@ -263,3 +263,44 @@ def test_select_n_kernels_says_when_phi_is_out_of_reach():
     t = np.linspace(0.0, 1.0, 200)
     with pytest.raises(DMPError, match="no N in 2..4"):
         select_n_kernels(t, figure_eight(t), 1e-14, n_max=4)
+
+
+# ---------------------------------------------------------------- review regressions
+def test_refused_chunk_leaves_online_state_unchanged():
+    t = np.linspace(0.0, 1.0, 1000)
+    y = minimum_jerk(t)
+    p = DMPPlus(10).partial_fit(t[:500], y[:500], duration=1.0)
+    with pytest.raises(DMPError, match="forgetting"):
+        p.partial_fit(t[:10], y[:10], forgetting=0.5)  # a restart with another forgetting factor
+    p.partial_fit(t[500:], y[500:])
+    np.testing.assert_allclose(p.weights, DMPPlus(10).fit(t, y).weights, rtol=1e-9)
+
+
+def test_batch_fit_ends_online_learning():
+    t = np.linspace(0.0, 1.0, 1000)
+    y = minimum_jerk(t)
+    p = DMPPlus(10).partial_fit(t[:500], 5 * y[:500], duration=1.0)
+    p.fit(t, y)
+    with pytest.warns(DMPWarning, match="starts a new online fit"), pytest.raises(DMPError, match="duration"):
+        p.partial_fit(t[500:502], y[500:502])  # a fresh online fit, not the old moments
+
+
+def test_update_with_phi_on_a_single_touched_kernel_stays_finite():
+    t = np.linspace(0.0, 1.0, 1000)
+    y = minimum_jerk(t)
+    m = DMPPlus(10).fit(t, y)
+    for method in ("position", "lsq", "paper"):
+        with pytest.warns(DMPWarning):
+            new = m.update(t[:3], y[:3] + [0.01, 0.011, 0.012], phi=1e-14, method=method)
+        assert np.all(np.isfinite(new.rollout())) and np.all(np.isfinite(new.widths))
+
+
+def test_update_on_short_demonstrations_gives_models_or_clear_errors():
+    t1 = np.linspace(0.0, 1.0, 100)
+    y1 = minimum_jerk(t1)
+    with pytest.warns(DMPWarning):
+        new = DMPPlus(20).fit(t1, y1).update(t1[60:94], y1[60:94] + 1e-3 * np.sin(np.linspace(0, np.pi, 34)), phi=1e-12)
+    assert np.all(np.isfinite(new.rollout()))
+    t2 = np.linspace(0.0, 1.0, 200)
+    y2 = minimum_jerk(t2)
+    assert np.all(np.isfinite(DMPPlus(20).fit(t2, y2).update(t2[173:179], y2[173:179] + 1e-3).rollout()))
