@@ -53,7 +53,6 @@ approximations for one 'a'), ``DIR/fig7.png`` (that 'a' reproduced: path, x(t), 
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import os
 import platform
@@ -396,14 +395,6 @@ def resolve_data(path: str | os.PathLike | None) -> tuple[Path, str]:
     return uji_data.full_dataset_path(), "cache or download (full dataset)"
 
 
-def sha256_of(path: Path) -> str:
-    digest = hashlib.sha256()
-    with path.open("rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            digest.update(chunk)
-    return digest.hexdigest()
-
-
 def select(samples: Sequence[UJISample], chars: Sequence[str], writers: Sequence[str] | None) -> list[UJISample]:
     """Single-stroke samples of ``chars`` (and ``writers``, when given); every writer must exist."""
     if writers:
@@ -688,7 +679,7 @@ def run(
                            "rest); kept, they turn a pen step into a 0/2v velocity oscillation; the other "
                            "choice is measured under sensitivity.keep_duplicates"),
             },
-            "data": {"path": str(path.resolve()), "found_by": how, "sha256": sha256_of(path)},
+            "data": {"path": str(path.resolve()), "found_by": how, "sha256": uji_data.sha256_of(path)},
             "chars_requested": chars,
             "single_stroke_only": True,
             "writers_requested": list(writers) if writers else None,

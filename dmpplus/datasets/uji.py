@@ -66,6 +66,7 @@ __all__ = [
     "default_cache_dir",
     "full_dataset_path",
     "load_uji",
+    "sha256_of",
 ]
 
 UJI_URL = (
@@ -480,7 +481,8 @@ def default_cache_dir() -> Path:
     return base / "dmpplus"
 
 
-def _sha256_of(path: Path) -> str:
+def sha256_of(path: Path) -> str:
+    """SHA-256 hex digest of a file, read in 1 MiB blocks."""
     digest = hashlib.sha256()
     with path.open("rb") as f:
         for chunk in iter(lambda: f.read(1 << 20), b""):
@@ -499,7 +501,7 @@ def _verify_cached(path: Path) -> None:
         return  # placed by hand: nothing recorded to check against
     recorded = sidecar.read_text(encoding="ascii").split()
     expected = recorded[0].lower() if recorded else ""
-    actual = _sha256_of(path)
+    actual = sha256_of(path)
     if actual != expected:
         raise UJIChecksumError(
             f"{path} has SHA-256 {actual} but {sidecar} recorded {expected or '<nothing>'} "
