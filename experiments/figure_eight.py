@@ -26,20 +26,18 @@ Outputs in DIR: ``metrics.json``, ``paths.npz``, ``figure_eight.rrd`` (Rerun), `
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from dmpplus import DMP, DMPPlus, mse, select_n_kernels  # noqa: E402
-from dmpplus.trajectories import minimum_jerk_profile  # noqa: E402
+from dmpplus import DMP, DMPPlus, mse, select_n_kernels
+from dmpplus.trajectories import minimum_jerk_profile
 
-from ._common import ExperimentError, markdown_table, prepare_out_dir, save_figure, write_json, write_npz  # noqa: E402
+from ._common import ExperimentError, markdown_table, prepare_out_dir, save_figure, write_json, write_npz
 
 METHODS = ("dmpplus_update", "dmpplus_batch", "dmp_batch")
 LABELS = {"dmpplus_update": "DMP+ update (Alg. 1)", "dmpplus_batch": "DMP+ batch", "dmp_batch": "DMP batch"}

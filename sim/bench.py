@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import os
 
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse
 import json

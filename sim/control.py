@@ -21,9 +21,7 @@ Arrays of samples are ``(K, 7)``.
 
 from __future__ import annotations
 
-import os
 
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 from typing import TYPE_CHECKING
 

@@ -9,9 +9,7 @@ Writes ``DIR/drawing.npz`` and ``DIR/drawing.json`` (and ``DIR/scene.png`` with 
 
 from __future__ import annotations
 
-import os
 
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse
 import sys

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import os
 
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 import struct
 import zlib

@@ -8,9 +8,7 @@ Frames (4x4 transforms named ``a_T_b``: pose of b in a, read right to left):
 
 from __future__ import annotations
 
-import os
 
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any

@@ -8,9 +8,7 @@ table in front of it. Attached names get prefixes: ``iiwa/link7``,
 
 from __future__ import annotations
 
-import os
 
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 from dataclasses import dataclass
 from pathlib import Path

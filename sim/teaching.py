@@ -17,9 +17,7 @@ Arrays of samples are ``(P, D)``; times are on the hand path's clock (0 at its f
 
 from __future__ import annotations
 
-import os
 
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 import time
 from dataclasses import dataclass

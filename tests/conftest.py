@@ -1,11 +1,9 @@
-import os
 import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
 
