@@ -31,7 +31,6 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-
 import numpy as np
 
 from dmpplus import DMP, DMPPlus, mse, select_n_kernels
