@@ -378,21 +378,9 @@ def sensitivity(samples: Sequence[UJISample], raw_samples: Sequence[UJISample], 
 # ----------------------------------------------------------------------------- data
 
 def resolve_data(path: str | os.PathLike | None) -> tuple[Path, str]:
-    """The data file and how it was found, in the order of :func:`dmpplus.datasets.uji.load_uji`."""
-    if path is not None:
-        p = Path(path)
-        if not p.is_file():
-            raise FileNotFoundError(f"--data names no file: looked for {str(p)!r}")
-        return p, "--data"
-    env = os.environ.get(uji_data.ENV_VAR)
-    if env:
-        if not Path(env).is_file():
-            raise FileNotFoundError(f"${uji_data.ENV_VAR} names a file that does not exist: {env!r}")
-        return Path(env), f"${uji_data.ENV_VAR}"
-    subset = uji_data.default_subset_path()
-    if subset is not None:
-        return subset, "shared subset"
-    return uji_data.full_dataset_path(), "cache or download (full dataset)"
+    """The data file and how it was found (:func:`dmpplus.datasets.uji.resolve_uji_path`)."""
+    found, how = uji_data.resolve_uji_path(path)
+    return found, ("--data" if how == "path" else how)
 
 
 def select(samples: Sequence[UJISample], chars: Sequence[str], writers: Sequence[str] | None) -> list[UJISample]:

@@ -419,3 +419,13 @@ def test_the_module_imports_only_numpy_and_the_standard_library():
     for banned in ("matplotlib", "mujoco", "scipy", "dmpplus.errors"):
         assert f"import {banned}" not in source and f"from {banned}" not in source
     assert "\nimport tqdm" not in source and "\nfrom tqdm" not in source  # lazy only
+
+
+def test_resolve_uji_path_says_where_the_data_came_from(tmp_path, monkeypatch):
+    f = tmp_path / "mine.txt"
+    f.write_text("WORD a trn_UJI_W01-01\n NUMSTROKES 1\n POINTS 2 # 0 0 100 100\n")
+    assert uji.resolve_uji_path(f) == (f, "path")
+    monkeypatch.setenv("DMPPLUS_UJI", str(f))
+    assert uji.resolve_uji_path() == (f, "$DMPPLUS_UJI")
+    with pytest.raises(FileNotFoundError, match="no UJI pen-characters file"):
+        uji.resolve_uji_path(tmp_path / "missing.txt")

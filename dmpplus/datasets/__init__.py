@@ -16,6 +16,8 @@ from .uji import (
     load_uji,
     parse_uji,
     read_uji,
+    resolve_uji_path,
+    sha256_of,
     units_per_mm_for,
 )
 
@@ -35,5 +37,7 @@ __all__ = [
     "load_uji",
     "parse_uji",
     "read_uji",
+    "resolve_uji_path",
+    "sha256_of",
     "units_per_mm_for",
 ]

@@ -66,6 +66,7 @@ __all__ = [
     "default_cache_dir",
     "full_dataset_path",
     "load_uji",
+    "resolve_uji_path",
     "sha256_of",
 ]
 
@@ -603,6 +604,38 @@ def full_dataset_path(
     return _download(UJI_URL, target)
 
 
+def resolve_uji_path(
+    path: str | os.PathLike | None = None,
+    *,
+    cache_dir: str | os.PathLike | None = None,
+    download: bool = True,
+) -> tuple[Path, str]:
+    """The UJI file :func:`load_uji` reads, and how it was found (``"path"``, ``"$DMPPLUS_UJI"``, ...).
+
+    1. ``path``, when given (``FileNotFoundError`` if it is missing);
+    2. the file named by ``$DMPPLUS_UJI``, when set (``FileNotFoundError`` if missing);
+    3. the shared subset, :func:`default_subset_path`;
+    4. the full file in the cache (``cache_dir`` or :func:`default_cache_dir`);
+    5. the full file downloaded into the cache, when ``download`` is true.
+    """
+    if path is not None:
+        p = Path(path)
+        if not p.is_file():
+            raise FileNotFoundError(f"no UJI pen-characters file at {str(p)!r}")
+        return p, "path"
+    env = os.environ.get(ENV_VAR)
+    if env:
+        if not Path(env).is_file():
+            raise FileNotFoundError(
+                f"${ENV_VAR} names a UJI pen-characters file that does not exist: looked for {env!r}"
+            )
+        return Path(env), f"${ENV_VAR}"
+    subset = default_subset_path()
+    if subset is not None:
+        return subset, "shared subset"
+    return full_dataset_path(cache_dir, download=download), "cache or download (full dataset)"
+
+
 def load_uji(
     path: str | os.PathLike | None = None,
     *,
@@ -612,25 +645,9 @@ def load_uji(
 ) -> list[UJISample]:
     """Samples of the UJI Pen Characters v2 data, from the first source that exists.
 
-    1. ``path``, when given (``FileNotFoundError`` if it is missing);
-    2. the file named by ``$DMPPLUS_UJI``, when set (``FileNotFoundError`` if missing);
-    3. the shared subset, :func:`default_subset_path`;
-    4. the full file in the cache (``cache_dir`` or :func:`default_cache_dir`);
-    5. the full file downloaded into the cache, when ``download`` is true.
+    The search order is :func:`resolve_uji_path`'s.
     """
     if path is not None:
         return read_uji(path, drop_duplicates=drop_duplicates)
-    env = os.environ.get(ENV_VAR)
-    if env:
-        if not Path(env).is_file():
-            raise FileNotFoundError(
-                f"${ENV_VAR} names a UJI pen-characters file that does not exist: "
-                f"looked for {env!r}"
-            )
-        return read_uji(env, drop_duplicates=drop_duplicates)
-    subset = default_subset_path()
-    if subset is not None:
-        return read_uji(subset, drop_duplicates=drop_duplicates)
-    return read_uji(
-        full_dataset_path(cache_dir, download=download), drop_duplicates=drop_duplicates
-    )
+    found, _ = resolve_uji_path(None, cache_dir=cache_dir, download=download)
+    return read_uji(found, drop_duplicates=drop_duplicates)
