@@ -1,4 +1,8 @@
-"""Shared plumbing for the experiment scripts: output folders, atomic writes, figures."""
+"""Shared plumbing for the experiment scripts: atomic writes, figures, tables.
+
+The output policy (lock, staging, the swap of the whole set, exit codes) is :mod:`runio`'s: a
+``main()`` wraps its work in ``runio.cli_main`` and writes into ``runio.RunFolder(...).path(name)``.
+"""
 
 from __future__ import annotations
 
@@ -10,13 +14,19 @@ from typing import Any
 
 import numpy as np
 
+from runio import FILE_MODE
+
 
 class ExperimentError(RuntimeError):
     """An experiment could not run; the message says which phase failed and why."""
 
 
 def prepare_out_dir(path, overwrite: bool = False) -> Path:
-    """Create ``path`` (or accept it empty); refuse a non-empty folder unless ``overwrite``."""
+    """Create ``path`` (or accept it empty); refuse a non-empty folder unless ``overwrite``.
+
+    Superseded by :class:`runio.RunFolder` (lock, staging, swap of the whole set); kept only until
+    every command line has moved to it.
+    """
     out = Path(path)
     if out.exists() and not out.is_dir():
         raise ExperimentError(f"--out {out} exists and is not a directory")
@@ -31,10 +41,19 @@ def prepare_out_dir(path, overwrite: bool = False) -> Path:
     return out
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+def check_file_target(path, flag: str) -> Path:
+    """Check, before any work, that a single output file (``--save-baseline FILE``) can be written."""
+    p = Path(path)
+    if not str(path).strip():
+        raise ExperimentError(f"{flag} is empty; expected a file path")
+    if p.is_dir():
+        raise ExperimentError(f"{flag} {p} is a folder; expected a file path such as {p / 'baseline.json'}")
+    parent = p.resolve().parent
+    if not parent.is_dir():
+        raise ExperimentError(f"{flag} {p}: folder {p.parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise ExperimentError(f"{flag} {p}: folder {p.parent} is not writable")
+    return p
 
 
 def atomic_write(path, write) -> None:
@@ -44,7 +63,7 @@ def atomic_write(path, write) -> None:
     os.close(fd)
     try:
         write(tmp)
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes files owner-only; results are for sharing
+        os.chmod(tmp, FILE_MODE)  # mkstemp makes files owner-only; every output gets runio's one mode
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -36,11 +36,13 @@ import numpy as np
 from dmpplus import DMP, DMPPlus, mse, select_n_kernels
 from dmpplus.trajectories import minimum_jerk_profile
 
-from ._common import ExperimentError, markdown_table, prepare_out_dir, save_figure, write_json, write_npz
+import runio
+
+from ._common import ExperimentError, check_file_target, markdown_table, save_figure, write_json, write_npz
 
 METHODS = ("dmpplus_update", "dmpplus_batch", "dmp_batch")
 LABELS = {"dmpplus_update": "DMP+ update (Alg. 1)", "dmpplus_batch": "DMP+ batch", "dmp_batch": "DMP batch"}
-#: Everything a run writes; --overwrite removes these first, so no older run's file stays beside a new one.
+#: Everything a run writes (with run.json, its manifest); --overwrite replaces the folder's set as a whole.
 OUTPUTS = ("metrics.json", "paths.npz", "figure_eight.rrd", "fig4_demonstrations.png", "fig5_reproductions.png")
 
 
@@ -331,9 +333,13 @@ def figures(res: Results, metrics: dict, out: Path) -> None:
     save_figure(fig, out / "fig5_reproductions.png")
 
 
-def write_outputs(res: Results, out: Path, t_start: float) -> dict:
-    """Measure everything first (so a bad drawing fails before any file is written), then write."""
+def write_outputs(res: Results, out: Path, t_start: float, run_id: str | None = None) -> dict:
+    """Measure everything first (so a bad drawing fails before any file is written), then write into ``out``.
+
+    ``out`` is the run's staging folder (:class:`runio.RunFolder`); ``run_id`` goes into the metrics.
+    """
     metrics = metrics_dict(res, 0.0)
+    metrics["run_id"] = run_id
     figures(res, metrics, out)
     arrays = {
         "demo_t": res.demo_t,
@@ -419,7 +425,8 @@ def summary_table(metrics: dict) -> str:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m experiments.figure_eight", description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="output folder (new or empty, unless --overwrite)")
-    p.add_argument("--overwrite", action="store_true", help="write into a non-empty --out (this run's outputs are replaced)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a non-empty --out's contents with this run's, as a whole, once the run succeeded")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulated person, >= 0 (default 0)")
     p.add_argument("--phi", type=float, default=Config.phi_m2, help="eq. (10) threshold in m^2 (default %(default)s)")
     p.add_argument("--control", choices=("servo", "computed_torque"), default=Config.control,
@@ -428,35 +435,39 @@ def main(argv=None) -> int:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--save-baseline", metavar="FILE", help="also write the CI regression baseline (drawn-path MSE per method) to FILE")
     args = p.parse_args(argv)
+    return runio.cli_main(lambda: _main(args), errors=(ExperimentError,))
+
+
+#: Estimated size of a run's outputs (measured: 5.3 MB with the recording, 0.5 MB without), with room to spare.
+OUTPUT_BYTES = {True: 16e6, False: 4e6}
+
+
+def _main(args) -> int:
     t0 = time.perf_counter()
+    if not np.isfinite(args.phi) or args.phi <= 0:
+        raise ExperimentError(f"--phi must be a positive number; got {args.phi}")
+    if args.seed < 0:
+        raise ExperimentError(f"--seed must be >= 0; got {args.seed}")
+    if args.save_baseline is not None:
+        check_file_target(args.save_baseline, "--save-baseline")
+    cfg = Config(seed=args.seed, phi_m2=args.phi, control=args.control, record=not args.no_recording)
     res = None
     try:
-        if not np.isfinite(args.phi) or args.phi <= 0:
-            raise ExperimentError(f"--phi must be a positive number; got {args.phi}")
-        if args.seed < 0:
-            raise ExperimentError(f"--seed must be >= 0; got {args.seed}")
-        if args.save_baseline and not Path(args.save_baseline).resolve().parent.is_dir():
-            raise ExperimentError(f"--save-baseline {args.save_baseline}: folder {Path(args.save_baseline).parent} does not exist")
-        out = prepare_out_dir(args.out, args.overwrite)
-        for name in OUTPUTS:  # never leave an older run's file beside this run's
-            (out / name).unlink(missing_ok=True)
-        cfg = Config(seed=args.seed, phi_m2=args.phi, control=args.control, record=not args.no_recording)
-        res = run(cfg, progress=not args.quiet)
-        with _Phase("outputs", res):
+        with runio.RunFolder(args.out, overwrite=args.overwrite, expected_bytes=OUTPUT_BYTES[cfg.record]) as folder:
+            res = run(cfg, progress=not args.quiet)
             res.bar.set_postfix_str("figures, paths, recording")
-            metrics = write_outputs(res, out, t0)
+            metrics = write_outputs(res, folder.dir, t0, run_id=folder.id)
             res.bar.update()
-            if args.save_baseline:
-                write_json(args.save_baseline, baseline_of(metrics))
-    except ExperimentError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
     finally:
         if res is not None and getattr(res, "bar", None) is not None:
             res.bar.close()
+    if args.save_baseline:
+        runio.write_json(args.save_baseline, baseline_of(metrics))
+    out = folder.out
     print(summary_table(metrics))
     print(f"wrote {out}/metrics.json, paths.npz, fig4_demonstrations.png, fig5_reproductions.png"
-          + ("" if args.no_recording else ", figure_eight.rrd (open with: rerun " + str(out / "figure_eight.rrd") + ")"))
+          + ("" if args.no_recording else ", figure_eight.rrd (open with: rerun " + str(out / "figure_eight.rrd") + ")")
+          + f", run.json (run {folder.id})")
     return 0
 
 

@@ -103,21 +103,22 @@ def test_failed_phase_is_named(tmp_path, monkeypatch, capsys):
     assert dmpplus.select_n_kernels is not broken
 
 
-def test_overwrite_replaces_every_output_of_an_older_run(tmp_path, monkeypatch):
+def test_a_failed_overwrite_keeps_the_older_set_whole(tmp_path, monkeypatch):
     for name in figure_eight.OUTPUTS:
         (tmp_path / name).write_text("from an older run")
 
     def boom(*a, **k):
-        raise OSError("disk full")
+        raise OSError(28, "No space left on device", "paths.npz")
 
     monkeypatch.setattr(figure_eight, "write_npz", boom)
-    assert figure_eight.main(["--out", str(tmp_path), "--overwrite", "--quiet", "--no-recording"]) == 2
-    left = {p.name for p in tmp_path.iterdir()}
-    assert not left & set(figure_eight.OUTPUTS) - {"fig4_demonstrations.png", "fig5_reproductions.png"}
-    assert "metrics.json" not in left
+    assert figure_eight.main(["--out", str(tmp_path), "--overwrite", "--quiet", "--no-recording"]) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(figure_eight.OUTPUTS)  # untouched, no debris
+    assert all((tmp_path / n).read_text() == "from an older run" for n in figure_eight.OUTPUTS)
 
 
-def test_failure_while_writing_names_the_outputs_phase(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(figure_eight, "write_npz", lambda *a, **k: (_ for _ in ()).throw(OSError("disk full")))
-    assert figure_eight.main(["--out", str(tmp_path / "y"), "--quiet", "--no-recording"]) == 2
-    assert "phase 'outputs' failed: OSError: disk full" in capsys.readouterr().err
+def test_failure_while_writing_is_one_line_naming_where_and_why(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(figure_eight, "write_npz", lambda *a, **k: (_ for _ in ()).throw(OSError(28, "No space left on device", "x/paths.npz")))
+    assert figure_eight.main(["--out", str(tmp_path / "y"), "--quiet", "--no-recording"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err == "error: cannot write x/paths.npz: No space left on device (errno ENOSPC); nothing written"
+    assert not (tmp_path / "y").exists()  # the run made the folder and leaves nothing

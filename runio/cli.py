@@ -1,0 +1,76 @@
+"""The command-line end of the policy: one line per error, fixed exit codes, no traceback."""
+
+from __future__ import annotations
+
+import errno
+import signal
+import sys
+from typing import Callable
+
+from .errors import RunError, Terminated
+from .folder import last_outcome
+
+__all__ = ["cli_main", "describe_os_error", "EXIT_REFUSED", "EXIT_ENVIRONMENT", "EXIT_INTERRUPTED"]
+
+EXIT_REFUSED = 2  # bad arguments or input, refused before or during the work
+EXIT_ENVIRONMENT = 1  # the machine could not serve the run: an OSError, out of memory
+EXIT_INTERRUPTED = 130  # Ctrl-C (128 + SIGINT); SIGTERM gives 143
+
+
+def describe_os_error(exc: OSError) -> str:
+    """``cannot write /x/metrics.json: No space left on device (errno ENOSPC)``: what, where, why."""
+    why = exc.strerror or str(exc) or type(exc).__name__
+    code = errno.errorcode.get(exc.errno or -1)
+    where = exc.filename
+    if exc.filename2:
+        where = f"{exc.filename} -> {exc.filename2}"
+    what = "cannot write" if exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT, errno.EROFS) else "cannot access"
+    if where is None:
+        return f"{type(exc).__name__}: {why}" + (f" (errno {code})" if code else "")
+    return f"{what} {where}: {why}" + (f" (errno {code})" if code else "")
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
+def cli_main(work: Callable[[], int | None], *, errors: tuple[type[BaseException], ...] = ()) -> int:
+    """Run ``work()`` and map its ending to an exit code and one line on stderr.
+
+    ``work`` returns the exit code (None means 0). ``errors`` are the caller's refusal types
+    (``ExperimentError``, ``SimError``, ``DMPError``...): "error: <message>", exit 2, like
+    :class:`RunError`. Every ``OSError`` is "error: cannot write <where>: <why>", exit 1;
+    ``MemoryError`` likewise. Ctrl-C prints "interrupted; <what was kept>" and exits 130, SIGTERM
+    143. Anything else is a bug and keeps its traceback.
+    """
+    old_term = None
+    try:
+        old_term = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread: leave SIGTERM alone
+        pass
+    try:
+        code = work()
+        return 0 if code is None else int(code)
+    except Terminated:
+        print(f"terminated; {last_outcome() or 'nothing written'}", file=sys.stderr)
+        return 128 + signal.SIGTERM
+    except KeyboardInterrupt:
+        print(f"interrupted; {last_outcome() or 'nothing written'}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except RunError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_REFUSED
+    except errors as exc:  # type: ignore[misc]
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_REFUSED
+    except MemoryError:
+        print("error: out of memory; " + (last_outcome() or "nothing written")
+              + " (ask for less: shorter, coarser, fewer)", file=sys.stderr)
+        return EXIT_ENVIRONMENT
+    except OSError as exc:
+        kept = last_outcome()
+        print(f"error: {describe_os_error(exc)}" + (f"; {kept}" if kept else ""), file=sys.stderr)
+        return EXIT_ENVIRONMENT
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)

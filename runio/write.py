@@ -1,0 +1,82 @@
+"""Writing one file: a temporary file beside the target, fsync, one file mode, then ``os.replace``.
+
+Inside a :class:`runio.RunFolder` the whole set is already atomic; these helpers also make a
+single file outside a run (a cache, ``--save-baseline``) appear whole or not at all.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Callable
+
+__all__ = ["FILE_MODE", "atomic_write", "write_bytes", "write_text", "write_json", "write_npz", "jsonable"]
+
+#: The one mode of every output file (owner read/write, everyone read), whatever wrote it.
+FILE_MODE = 0o644
+
+
+def atomic_write(path: str | os.PathLike[str], write: Callable[[Any], None], *, binary: bool = True) -> Path:
+    """Write ``path`` whole or not at all: ``write(fileobj)`` fills a temp file that replaces ``path``.
+
+    The parent folder must exist (a run's folders are made by :class:`RunFolder`); a folder given as
+    ``path`` is refused. The file gets :data:`FILE_MODE`.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(21, "is a folder, expected a file path", str(path))
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"encoding": "utf-8"})) as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, FILE_MODE)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    return atomic_write(path, lambda f: f.write(data))
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
+    return atomic_write(path, lambda f: f.write(text), binary=False)
+
+
+def jsonable(obj: Any) -> Any:
+    """A strict-JSON copy: numpy arrays/scalars to Python, paths to str; a non-finite float is an error."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, os.PathLike):
+        return os.fspath(obj)
+    if hasattr(obj, "tolist") and callable(obj.tolist):  # numpy array or scalar, without importing numpy
+        return jsonable(obj.tolist())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        raise ValueError(f"refusing to write a non-finite number ({obj}) to JSON")
+    return obj
+
+
+def write_json(path: str | os.PathLike[str], data: Any, *, sort_keys: bool = False) -> Path:
+    """Indented strict JSON (no NaN), atomically."""
+    text = json.dumps(jsonable(data), indent=2, allow_nan=False, sort_keys=sort_keys)
+    return write_text(path, text + "\n")
+
+
+def write_npz(path: str | os.PathLike[str], *, compressed: bool = True, **arrays: Any) -> Path:
+    """Arrays to ``.npz`` (compressed by default), atomically."""
+    import numpy as np  # only when used: runio itself needs nothing but the standard library
+
+    save = np.savez_compressed if compressed else np.savez
+    return atomic_write(path, lambda f: save(f, **arrays))

@@ -1,0 +1,179 @@
+"""runio, the output policy every command line shares: lock, staging, swap of the whole set, recovery."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+import runio
+from runio import RunError, RunFolder, check_limit, visible_entries
+from runio.folder import COMMIT
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _set(folder: Path, names: dict[str, str], overwrite: bool = False) -> str:
+    with RunFolder(folder, overwrite=overwrite) as run:
+        for n, text in names.items():
+            runio.write_text(run.path(n), text)
+    return run.id
+
+
+def assert_complete_set(folder: Path) -> dict:
+    """The folder holds exactly one run's set: run.json lists every file, with matching sha256."""
+    import hashlib
+
+    manifest = json.loads((folder / "run.json").read_text())
+    tops = {n.split("/")[0] for n in manifest["files"]} | {"run.json"}
+    assert set(visible_entries(folder)) == tops
+    for rel, info in manifest["files"].items():
+        assert hashlib.sha256((folder / rel).read_bytes()).hexdigest() == info["sha256"], rel
+    assert not [n for n in os.listdir(folder) if n.startswith(".runio")], "debris of the machinery left"
+    return manifest
+
+
+def test_a_set_appears_whole_with_one_mode_and_its_manifest(tmp_path):
+    out = tmp_path / "a" / "b"
+    rid = _set(out, {"metrics.json": "{}", "figs/x.txt": "x"})
+    m = assert_complete_set(out)
+    assert m["run_id"] == rid and set(m["files"]) == {"metrics.json", "figs/x.txt"}
+    assert {oct(p.stat().st_mode & 0o777) for p in out.rglob("*") if p.is_file()} == {oct(runio.FILE_MODE)}
+
+
+def test_overwrite_replaces_the_set_as_a_whole_and_a_failure_keeps_the_old_one(tmp_path):
+    _set(tmp_path / "o", {"a.txt": "1", "b.txt": "1"})
+    with pytest.raises(RuntimeError):
+        with RunFolder(tmp_path / "o", overwrite=True) as run:
+            runio.write_text(run.path("a.txt"), "2")
+            raise RuntimeError("the work failed")
+    assert (tmp_path / "o" / "a.txt").read_text() == "1"
+    assert runio.folder.last_outcome() == f"nothing written; the previous results in {tmp_path / 'o'} are untouched"
+    assert_complete_set(tmp_path / "o")
+    _set(tmp_path / "o", {"c.txt": "3"}, overwrite=True)
+    assert visible_entries(tmp_path / "o") == ["c.txt", "run.json"]
+
+
+def test_a_non_empty_folder_is_refused_without_overwrite(tmp_path):
+    (tmp_path / "mine.txt").write_text("keep")
+    with pytest.raises(RunError, match="is not empty .*mine.txt.*--overwrite"):
+        RunFolder(tmp_path).__enter__()
+    assert visible_entries(tmp_path) == ["mine.txt"] and os.listdir(tmp_path) == ["mine.txt"]
+
+
+@pytest.mark.parametrize("bad", ["", "  ", "/", "."])
+def test_unusable_out_names_are_refused(bad, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(RunError, match="--out"):
+        RunFolder(bad).__enter__()
+
+
+def test_out_below_a_file_is_one_clear_error(tmp_path):
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(RunError, match="cannot create the folder: Not a directory"):
+        RunFolder(tmp_path / "afile" / "sub").__enter__()
+
+
+def test_output_names_stay_inside_the_run(tmp_path):
+    with RunFolder(tmp_path / "o") as run:
+        for bad in ("../x", "/etc/x", ".runio-stage-x/y", "run.json"):
+            with pytest.raises(RunError, match="relative path inside the run folder"):
+                run.path(bad)
+        runio.write_text(run.path("ok.txt"), "fine")
+
+
+def test_a_second_run_is_refused_while_the_first_holds_the_lock(tmp_path):
+    with RunFolder(tmp_path / "o") as first:
+        with pytest.raises(RunError, match=rf"in use by another run \(pid {os.getpid()}.*run_id {first.id}"):
+            RunFolder(tmp_path / "o").__enter__()
+        runio.write_text(first.path("a.txt"), "1")
+    assert_complete_set(tmp_path / "o")
+
+
+def test_the_stale_lock_of_a_dead_process_is_taken_over(tmp_path, capsys):
+    out = tmp_path / "o"
+    code = textwrap.dedent(f"""
+        import os, runio
+        run = runio.RunFolder({str(out)!r}).__enter__()
+        runio.write_text(run.path("half.txt"), "half")
+        os._exit(0)  # dies holding the lock, with a staging folder: like a SIGKILL
+    """)
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert (out / ".runio.lock").exists() and visible_entries(out) == []
+    _set(out, {"a.txt": "1"})
+    assert "took over the stale lock" in capsys.readouterr().err
+    assert_complete_set(out)
+
+
+@pytest.mark.parametrize("moved", [0, 1, 2, 3])
+def test_a_commit_killed_half_way_is_rolled_forward_by_the_next_run(tmp_path, moved):
+    """Simulate a kill after the commit point with ``moved`` of the new entries already in place."""
+    out = tmp_path / "o"
+    _set(out, {"a.txt": "old", "old_only.txt": "old"})
+    run = RunFolder(out, overwrite=True).__enter__()
+    runio.write_text(run.path("a.txt"), "new")
+    runio.write_text(run.path("b.txt"), "new")
+    import runio.folder as rf
+
+    real = rf._roll_forward
+    rf._roll_forward = lambda *a: None  # stop right after the commit point (the rename)
+    try:
+        run.__exit__(None, None, None)
+    finally:
+        rf._roll_forward = real
+    cdir = out / f"{COMMIT}{run.id}"
+    assert cdir.is_dir()
+    journal = json.loads((cdir / "journal.json").read_text())
+    old = out / f".runio-old-{run.id}"
+    old.mkdir()
+    for n in visible_entries(out):  # the old set moved aside ...
+        os.rename(out / n, old / n)
+    for n in journal["entries"][:moved]:  # ... and some of the new entries moved in
+        os.rename(cdir / n, out / n)
+    with RunFolder(out, overwrite=True) as nxt:  # recovery happens on enter
+        assert visible_entries(out) == ["a.txt", "b.txt", "run.json"]
+        assert json.loads((out / "run.json").read_text())["run_id"] == run.id
+        runio.write_text(nxt.path("c.txt"), "next")
+    assert visible_entries(out) == ["c.txt", "run.json"]
+
+
+def test_limits_name_the_estimate_and_the_flag():
+    check_limit("simulated time", 10.0, 3600.0, unit="s", flag="--max-sim-s")
+    with pytest.raises(RunError, match=r"would need 5e\+05 s \(5.8 days\) of simulated time; the limit is 3.6e\+03 s "
+                                       r"\(raise it with --max-sim-s"):
+        check_limit("simulated time", 5e5, 3600.0, unit="s", flag="--max-sim-s")
+    with pytest.raises(RunError, match=r"373.0 GiB of memory; the limit is 2.0 GiB \(raise it with --max-memory-gb"):
+        check_limit("memory", 373 * 2**30, 2 * 2**30, unit="bytes", flag="--max-memory-gb")
+    with pytest.raises(RunError, match="cannot be estimated"):
+        check_limit("memory", float("nan"), 1.0, unit="bytes", flag="--max-memory-gb")
+
+
+def test_too_little_free_space_is_refused_before_any_work(tmp_path, monkeypatch):
+    import shutil
+
+    monkeypatch.setattr(shutil, "disk_usage", lambda p: shutil._ntuple_diskusage(10**9, 10**9 - 1000, 1000))
+    with pytest.raises(RunError, match=r"has 1000 B free; this run's outputs need about 1.0 MiB"):
+        RunFolder(tmp_path / "o").__enter__()
+    assert not (tmp_path / "o").exists()
+
+
+def test_cli_main_maps_endings_to_one_line_and_exit_codes(capsys):
+    def raises(exc):
+        def work():
+            raise exc
+        return work
+
+    assert runio.cli_main(lambda: 0) == 0
+    assert runio.cli_main(raises(RunError("bad --out"))) == 2
+    assert runio.cli_main(raises(KeyError("x")), errors=(KeyError,)) == 2
+    assert runio.cli_main(raises(OSError(30, "Read-only file system", "/ro/metrics.json"))) == 1
+    assert runio.cli_main(raises(KeyboardInterrupt())) == 130
+    assert runio.cli_main(raises(MemoryError())) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert err[:3] == ["error: bad --out", "error: 'x'", "error: cannot write /ro/metrics.json: Read-only file system (errno EROFS)"]
+    assert err[3].startswith("interrupted; ") and err[4].startswith("error: out of memory")
