@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from runio import FILE_MODE
+from runio.write import with_filename
 
 
 class ExperimentError(RuntimeError):
@@ -65,9 +66,11 @@ def atomic_write(path, write) -> None:
         write(tmp)
         os.chmod(tmp, FILE_MODE)  # mkstemp makes files owner-only; every output gets runio's one mode
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError):
+            raise with_filename(exc, path, tmp) from None
         raise
 
 

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import errno
+import os
+import re
 import signal
 import sys
 from typing import Callable
@@ -12,6 +14,7 @@ from .folder import last_outcome
 
 __all__ = ["cli_main", "describe_os_error", "EXIT_REFUSED", "EXIT_ENVIRONMENT", "EXIT_INTERRUPTED"]
 
+_STAGE = re.compile(r"/\.runio-(stage|commit)-[^/]+")
 EXIT_REFUSED = 2  # bad arguments or input, refused before or during the work
 EXIT_ENVIRONMENT = 1  # the machine could not serve the run: an OSError, out of memory
 EXIT_INTERRUPTED = 130  # Ctrl-C (128 + SIGINT); SIGTERM gives 143
@@ -21,9 +24,10 @@ def describe_os_error(exc: OSError) -> str:
     """``cannot write /x/metrics.json: No space left on device (errno ENOSPC)``: what, where, why."""
     why = exc.strerror or str(exc) or type(exc).__name__
     code = errno.errorcode.get(exc.errno or -1)
-    where = exc.filename
+    where = None if exc.filename is None else os.fspath(exc.filename)
     if exc.filename2:
         where = f"{exc.filename} -> {exc.filename2}"
+    where = _STAGE.sub("", where) if isinstance(where, str) else where  # name the file where it would be
     what = "cannot write" if exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT, errno.EROFS) else "cannot access"
     if where is None:
         return f"{type(exc).__name__}: {why}" + (f" (errno {code})" if code else "")

@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 from typing import Any, Callable
 
-__all__ = ["FILE_MODE", "atomic_write", "write_bytes", "write_text", "write_json", "write_npz", "jsonable"]
+__all__ = ["FILE_MODE", "atomic_write", "with_filename", "write_bytes", "write_text", "write_json", "write_npz", "jsonable"]
 
 #: The one mode of every output file (owner read/write, everyone read), whatever wrote it.
 FILE_MODE = 0o644
@@ -36,13 +36,24 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[Any], None], *, 
             os.fsync(f.fileno())
         os.chmod(tmp, FILE_MODE)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(exc, OSError):
+            raise with_filename(exc, path, tmp) from None
         raise
     return path
+
+
+def with_filename(exc: OSError, path: str | os.PathLike[str], tmp: str | None = None) -> OSError:
+    """``exc`` naming ``path`` when it names no file (a failed ``write()`` names none) or the temp file."""
+    if exc.errno is not None and (exc.filename is None or (tmp is not None and os.fspath(exc.filename) == tmp)):
+        new = type(exc)(exc.errno, exc.strerror, os.fspath(path))
+        new.__cause__ = exc.__cause__
+        return new
+    return exc
 
 
 def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:

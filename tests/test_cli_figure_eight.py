@@ -1,0 +1,189 @@
+"""The main job's command line under the output policy: concurrent runs, kills, Ctrl-C, bad folders, full disks.
+
+Every test runs ``python -m experiments.figure_eight`` as a subprocess, as a user would.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import resource
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from runio import FILE_MODE, visible_entries
+from test_cli_runio import assert_complete_set
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+CMD = [sys.executable, "-m", "experiments.figure_eight", "--quiet", "--no-recording"]
+
+
+def start(*args, **kw) -> subprocess.Popen:
+    return subprocess.Popen([*CMD, *map(str, args)], cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, **kw)
+
+
+def run(*args, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([*CMD, *map(str, args)], cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=300, **kw)
+
+
+def no_traceback(p) -> None:
+    assert "Traceback" not in p.stderr, p.stderr
+
+
+@pytest.fixture(scope="module")
+def previous(tmp_path_factory):
+    """A complete set from one run, and how long that run took (s)."""
+    out = tmp_path_factory.mktemp("prev") / "set"
+    t0 = time.perf_counter()
+    p = run("--out", out)
+    assert p.returncode == 0, p.stderr
+    return out, time.perf_counter() - t0
+
+
+def snapshot(folder: Path) -> dict[str, bytes]:
+    return {n: (folder / n).read_bytes() for n in visible_entries(folder)}
+
+
+def test_a_run_writes_one_complete_traceable_set_with_one_mode(previous):
+    out, _ = previous
+    manifest = assert_complete_set(out)
+    assert json.loads((out / "metrics.json").read_text())["run_id"] == manifest["run_id"]
+    assert manifest["command"][1:3] == ["-m", "experiments.figure_eight"]
+    assert {p.stat().st_mode & 0o777 for p in out.iterdir()} == {FILE_MODE}
+
+
+def test_a_second_run_on_the_same_folder_is_refused_while_the_first_runs(tmp_path):
+    out = tmp_path / "o"
+    first = start("--out", out)
+    try:
+        deadline = time.time() + 60
+        while not (out / ".runio.lock").exists() and time.time() < deadline:
+            time.sleep(0.05)
+        second = run("--out", out, "--seed", 1, "--overwrite")
+    finally:
+        stdout, stderr = first.communicate(timeout=300)
+    assert second.returncode == 2 and "is in use by another run (pid" in second.stderr, second.stderr
+    no_traceback(second)
+    assert first.returncode == 0, stderr
+    m = assert_complete_set(out)
+    assert json.loads((out / "metrics.json").read_text())["config"]["seed"] == 0  # only the first run's set
+    assert json.loads((out / "metrics.json").read_text())["run_id"] == m["run_id"]
+
+
+def test_sigkill_at_random_moments_leaves_nothing_or_the_previous_set_and_a_rerun_works(previous, tmp_path):
+    """Several seeded kill times spread over a whole run (its writing phase included)."""
+    prev, duration_s = previous
+    work = tmp_path / "kept"
+    shutil.copytree(prev, work)
+    before = snapshot(work)
+    empty = tmp_path / "empty"
+    outcomes = []
+    for seed in range(4):
+        delay = random.Random(seed).uniform(0.3, 1.1 * duration_s)
+        for folder, extra in ((work, ["--overwrite"]), (empty, [])):
+            proc = start("--out", folder, "--seed", 1, *extra)
+            time.sleep(delay if folder is work else delay / 2)
+            proc.kill()
+            proc.wait(timeout=30)
+            if not folder.exists():
+                outcomes.append("nothing")
+                continue
+            commits = [n for n in os.listdir(folder) if n.startswith(".runio-commit-")]
+            if snapshot(folder) == (before if folder is work else {}):
+                outcomes.append("previous" if folder is work else "nothing")
+            elif commits:
+                outcomes.append("killed inside the commit")  # the next run rolls it forward (test_cli_runio)
+            else:
+                assert_complete_set(folder)  # killed after the commit: the new set, whole
+                outcomes.append("new set")
+                if folder is work:
+                    before = snapshot(work)
+                else:
+                    shutil.rmtree(empty)
+    print("outcomes:", outcomes)
+    for folder in (work, empty):
+        p = run("--out", folder, "--overwrite")  # a plain rerun: no debris blocks it
+        assert p.returncode == 0, p.stderr
+        assert_complete_set(folder)
+    assert "previous" in outcomes or "nothing" in outcomes
+
+
+def test_ctrl_c_says_interrupted_exits_130_and_keeps_the_previous_set(previous, tmp_path):
+    prev, duration_s = previous
+    work = tmp_path / "kept"
+    shutil.copytree(prev, work)
+    before = snapshot(work)
+    proc = start("--out", work, "--overwrite", "--seed", 1)
+    time.sleep(min(3.0, 0.5 * duration_s))
+    t0 = time.perf_counter()
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    latency = time.perf_counter() - t0
+    print(f"Ctrl-C acted in {latency:.2f} s")
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    assert stderr.strip().splitlines()[-1] == f"interrupted; nothing written; the previous results in {work} are untouched"
+    assert snapshot(work) == before and not [n for n in os.listdir(work) if n.startswith(".runio-stage")]
+    assert latency < 5.0
+
+
+@pytest.mark.parametrize(
+    "make, args, message",
+    [
+        (None, ["--out", ""], "--out is empty"),
+        ("file", ["--out", "{tmp}/afile/sub"], "cannot create the folder: Not a directory"),
+        ("folder", ["--out", "{tmp}", "--save-baseline", "{tmp}"], "is a folder; expected a file path"),
+        (None, ["--out", "{tmp}/o", "--seed", "-1"], "--seed must be >= 0"),
+        (None, ["--out", "{tmp}/o", "--save-baseline", "{tmp}/nope/b.json"], "does not exist"),
+    ],
+)
+def test_bad_folders_and_arguments_are_one_line_before_any_work(tmp_path, make, args, message):
+    if make == "file":
+        (tmp_path / "afile").write_text("x")
+    p = run(*[a.format(tmp=tmp_path) for a in args])
+    assert p.returncode == 2 and message in p.stderr, p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists() and not (tmp_path / "metrics.json").exists()
+
+
+def test_an_immutable_folder_is_refused_in_one_line(tmp_path):
+    out = tmp_path / "imm"
+    out.mkdir()
+    if subprocess.run(["chattr", "+i", str(out)], capture_output=True).returncode != 0:
+        pytest.skip("chattr +i is not available here")
+    try:
+        t0 = time.perf_counter()
+        p = run("--out", out)
+        elapsed = time.perf_counter() - t0
+    finally:
+        subprocess.run(["chattr", "-i", str(out)], check=True)
+    assert p.returncode == 2 and f"--out {out} is not writable: Operation not permitted" in p.stderr, p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1 and elapsed < 5.0  # refused before the work (a run takes ~6 s)
+
+
+def test_a_full_disk_is_one_line_and_keeps_the_previous_set(previous, tmp_path):
+    """RLIMIT_FSIZE makes every write past 100 kB fail (EFBIG), as a full disk fails with ENOSPC."""
+    prev, _ = previous
+    work = tmp_path / "kept"
+    shutil.copytree(prev, work)
+    before = snapshot(work)
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (100_000, 100_000))
+
+    p = run("--out", work, "--overwrite", preexec_fn=limit)
+    assert p.returncode == 1, p.stderr
+    no_traceback(p)
+    last = p.stderr.strip().splitlines()[-1]
+    assert last.startswith("error: cannot write ") and "File too large (errno EFBIG)" in last, last
+    assert last.endswith(f"the previous results in {work} are untouched")
+    assert snapshot(work) == before and not [n for n in os.listdir(work) if n.startswith(".runio-stage")]
