@@ -16,7 +16,9 @@ import numpy as np
 
 from dmpplus import DMP, DMPPlus, minimum_jerk, mse
 
-from ._common import ExperimentError, markdown_table, prepare_out_dir, save_figure, write_json, write_text
+import runio
+
+from ._common import ExperimentError, markdown_table, save_figure, write_json, write_text
 
 #: Table I of the paper, printed values (read as MSE x 10^3, see ../shared/notes).
 PAPER_TABLE1 = {5: (7.5940, 15.6579), 10: (0.1288, 5.9882), 20: (0.0011, 0.6432), 40: (0.0, 0.0504)}
@@ -114,22 +116,23 @@ def figure(path, n_kernels: int = 10, n_samples: int = N_SAMPLES) -> None:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m experiments.min_jerk", description=__doc__.splitlines()[0])
-    p.add_argument("--out", required=True, help="output folder (must be empty or new)")
-    p.add_argument("--overwrite", action="store_true", help="allow writing into a non-empty --out")
+    p.add_argument("--out", required=True, help="output folder (new or empty, unless --overwrite)")
+    p.add_argument("--overwrite", action="store_true", help="replace a non-empty --out's contents with this run's")
     args = p.parse_args(argv)
-    try:
-        out = prepare_out_dir(args.out, args.overwrite)
+    return runio.cli_main(lambda: _main(args), errors=(ExperimentError,))
+
+
+def _main(args) -> int:
+    with runio.RunFolder(args.out, overwrite=args.overwrite, expected_bytes=1e6) as run_dir:
         start = time.perf_counter()
         res = run()
         res["runtime_s"] = time.perf_counter() - start
-        figure(out / "fig3.png")
-        write_text(out / "table1.md", table_markdown(res))
-        write_json(out / "table1.json", res)
-    except ExperimentError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        res["run_id"] = run_dir.id
+        figure(run_dir.path("fig3.png"))
+        write_text(run_dir.path("table1.md"), table_markdown(res))
+        write_json(run_dir.path("table1.json"), res)
     print(table_markdown(res))
-    print(f"wrote {out / 'table1.json'}, {out / 'table1.md'}, {out / 'fig3.png'}")
+    print(f"wrote table1.json, table1.md, fig3.png, run.json to {run_dir.out} (run {run_dir.id})")
     return 0
 
 

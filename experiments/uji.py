@@ -70,7 +70,9 @@ from dmpplus import DMP, DMPPlus, DMPWarning, mse
 from dmpplus.datasets import uji as uji_data
 from dmpplus.datasets.uji import UJISample, filter_samples, read_uji
 
-from ._common import ExperimentError, atomic_write, prepare_out_dir, write_text
+import runio
+
+from ._common import ExperimentError, atomic_write, write_text
 
 SCHEMA = "dmpplus-uji-table2/1"
 DEFAULT_CHARS = ("a", "b", "c", "e", "o", "2", "6")
@@ -383,6 +385,31 @@ def resolve_data(path: str | os.PathLike | None) -> tuple[Path, str]:
     return found, ("--data" if how == "path" else how)
 
 
+def learnable(samples: Sequence[UJISample], n_kernels: int, strict: bool = False) -> tuple[list[UJISample], list[dict[str, Any]]]:
+    """The samples both models can learn, and one entry per skipped sample (label, writer, line, why).
+
+    A stroke with fewer than 4 points once duplicates are dropped (or one a fit refuses) cannot be
+    learned: it is skipped with a warning naming the sample and its line, or, with ``strict``, the
+    run stops with that message.
+    """
+    kept, skipped = [], []
+    for s in samples:
+        try:
+            learn(np.array(s.strokes[0]), n_kernels)
+        except ValueError as exc:  # DMPError is a ValueError
+            why = f"sample {s.label!r} ({s.writer}-{s.repetition:02d}, {s.where}) cannot be learned: {exc}"
+            if strict:
+                raise ExperimentError(f"{why} (--strict)") from None
+            print(f"warning: skipped {why}", file=sys.stderr)
+            skipped.append({"label": s.label, "writer": s.writer, "repetition": s.repetition,
+                            "source": s.source, "line": s.lineno, "reason": str(exc)})
+            continue
+        kept.append(s)
+    if not kept:
+        raise ExperimentError(f"none of the {len(samples)} selected samples can be learned (see the warnings above)")
+    return kept, skipped
+
+
 def select(samples: Sequence[UJISample], chars: Sequence[str], writers: Sequence[str] | None) -> list[UJISample]:
     """Single-stroke samples of ``chars`` (and ``writers``, when given); every writer must exist."""
     if writers:
@@ -604,15 +631,39 @@ def run(
     seed: int = 0,
     with_sensitivity: bool = True,
     progress: bool = True,
+    strict: bool = False,
 ) -> dict[str, Any]:
-    """Run the experiment and write its outputs into ``out``; returns the report written to table2.json."""
+    """Run the experiment and write its outputs into ``out`` as one set (:class:`runio.RunFolder`).
+
+    Returns the report written to table2.json. The arguments and the data are checked before any
+    work; a sample that cannot be learned is skipped with a warning and listed under ``skipped``
+    (``strict``: the run stops instead).
+    """
+    chars = list(dict.fromkeys(chars))
+    if not chars:
+        raise ExperimentError("--chars is empty; expected one or more characters such as a b c")
+    if not (isinstance(n_kernels, int) and n_kernels >= 1):
+        raise ExperimentError(f"--n-kernels must be an integer >= 1; got {n_kernels}")
+    if not (isinstance(perturbations, int) and perturbations >= 0):
+        raise ExperimentError(f"--perturbations must be an integer >= 0; got {perturbations}")
+    if not (isinstance(seed, int) and seed >= 0):
+        raise ExperimentError(f"--seed must be an integer >= 0; got {seed}")
+    try:
+        path, how = resolve_data(data)
+        samples = select(read_uji(path, drop_duplicates=DROP_DUPLICATES), chars, writers)
+    except FileNotFoundError as exc:  # a missing --data is bad input, not an environment failure
+        raise ExperimentError(str(exc)) from None
+    with runio.RunFolder(out, overwrite=overwrite, expected_bytes=2e6) as folder:
+        report = _study(folder, path, how, samples, chars, n_kernels, writers, perturbations, seed,
+                        with_sensitivity, progress, strict)
+    return report
+
+
+def _study(folder, path, how, samples, chars, n_kernels, writers, perturbations, seed, with_sensitivity,
+           progress, strict) -> dict[str, Any]:
     from tqdm import tqdm
 
-    out = Path(out)
-    chars = list(dict.fromkeys(chars))
-    path, how = resolve_data(data)
-    samples = select(read_uji(path, drop_duplicates=DROP_DUPLICATES), chars, writers)
-    prepare_out_dir(out, overwrite)  # after the data checks: a failed run leaves no empty directory
+    samples, skipped = learnable(samples, n_kernels, strict)
 
     rows: list[dict[str, Any]] = []
     for s in tqdm(samples, desc="UJI samples", unit="sample", disable=not progress):
@@ -625,19 +676,22 @@ def run(
     fig_sample = next((s for s in samples if s.label == FIGURE_CHAR), samples[0])
     fig_title = f"'{fig_sample.label}' ({fig_sample.writer}-{fig_sample.repetition:02d})"
     t, y, models, _, _ = learn(np.array(fig_sample.strokes[0]), n_kernels)
-    plot_fig6(t, y, models, fig_title, out / "fig6.png")
-    plot_fig7(t, y, models, fig_title, out / "fig7.png")
+    plot_fig6(t, y, models, fig_title, folder.path("fig6.png"))
+    plot_fig7(t, y, models, fig_title, folder.path("fig7.png"))
 
     pert = (perturbation_study(samples, chars, n_kernels, replicates=perturbations, seed=seed, progress=progress)
             if perturbations > 0 else None)
     sens = None
     if with_sensitivity:
-        raw = select(read_uji(path, drop_duplicates=False), chars, writers)
+        kept = {(s.label, s.writer, s.repetition) for s in samples}
+        raw = [r for r in select(read_uji(path, drop_duplicates=False), chars, writers)
+               if (r.label, r.writer, r.repetition) in kept]
         sens = sensitivity(samples, raw, chars, n_kernels)
 
     params = {k: m.get_params() for k, m in make_models(n_kernels).items()}
     report: dict[str, Any] = {
         "schema": SCHEMA,
+        "run_id": folder.id,
         "n_kernels": n_kernels,
         "units": "mm^2",
         "chars": summarise(rows, chars),
@@ -673,6 +727,7 @@ def run(
             "writers_requested": list(writers) if writers else None,
             "writers": sorted({s.writer for s in samples}),
             "n_samples_total": len(samples),
+            "n_samples_skipped": len(skipped),
             "figure_sample": {"label": fig_sample.label, "writer": fig_sample.writer,
                               "repetition": fig_sample.repetition, "fig7_span_durations": FIG7_SPAN},
             "perturbation": {"replicates": perturbations, "seed": seed, **PERTURB},
@@ -682,11 +737,12 @@ def run(
         },
         "per_writer": per_writer(rows, chars),
         "samples": rows,
+        "skipped": skipped,
         "perturbation": pert,
         "sensitivity": sens,
     }
-    write_text(out / "table2.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
-    write_text(out / "table2.md", render_markdown(report))
+    write_text(folder.path("table2.json"), json.dumps(report, indent=2, allow_nan=False) + "\n")
+    write_text(folder.path("table2.md"), render_markdown(report))
     return report
 
 
@@ -694,7 +750,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m experiments.uji", description=__doc__.split("\n")[0])
     p.add_argument("--data", default=None,
                    help="UJI pen-characters file (default: $DMPPLUS_UJI, the shared subset, or the cache/download)")
-    p.add_argument("--out", required=True, help="output directory (must be empty unless --overwrite)")
+    p.add_argument("--out", required=True, help="output folder (new or empty, unless --overwrite)")
     p.add_argument("--chars", nargs="+", default=list(DEFAULT_CHARS), help="characters (default: a b c e o 2 6)")
     p.add_argument("--n-kernels", type=int, default=DEFAULT_N_KERNELS, help="kernels N for both methods")
     p.add_argument("--writers", nargs="+", default=None, help="writer ids to use, e.g. trn_UJI_W04 (default: all)")
@@ -702,24 +758,27 @@ def build_parser() -> argparse.ArgumentParser:
                    help="replicates per perturbation kind in the held-out check (0: skip)")
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbation study")
     p.add_argument("--no-sensitivity", action="store_true", help="skip the sensitivity measurements")
-    p.add_argument("--overwrite", action="store_true", help="write into a non-empty --out")
+    p.add_argument("--overwrite", action="store_true", help="replace a non-empty --out's contents with this run's")
+    p.add_argument("--strict", action="store_true", help="stop at a sample that cannot be learned instead of skipping it")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    try:
-        report = run(
-            args.out, data=args.data, chars=args.chars, n_kernels=args.n_kernels, writers=args.writers,
-            overwrite=args.overwrite, perturbations=args.perturbations, seed=args.seed,
-            with_sensitivity=not args.no_sensitivity, progress=not args.quiet,
-        )
-    except (ExperimentError, FileNotFoundError, ValueError, uji_data.UJIDownloadError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    return runio.cli_main(lambda: _main(args), errors=(ExperimentError, ValueError, uji_data.UJIDownloadError))
+
+
+def _main(args) -> int:
+    report = run(
+        args.out, data=args.data, chars=args.chars, n_kernels=args.n_kernels, writers=args.writers,
+        overwrite=args.overwrite, perturbations=args.perturbations, seed=args.seed,
+        with_sensitivity=not args.no_sensitivity, progress=not args.quiet, strict=args.strict,
+    )
     print_summary(report)
-    print(f"wrote {', '.join(OUTPUT_FILES)} to {args.out}")
+    n_skip = len(report["skipped"])
+    print(f"wrote {', '.join(OUTPUT_FILES)}, run.json to {args.out} (run {report['run_id']})"
+          + (f"; {n_skip} sample{'s' if n_skip != 1 else ''} skipped (see table2.json 'skipped')" if n_skip else ""))
     return 0
 
 

@@ -46,7 +46,9 @@ import numpy as np
 from dmpplus import DMP, DMPPlus, figure_eight, minimum_jerk, mse
 from dmpplus.trajectories import minimum_jerk_profile
 
-from ._common import ExperimentError, loadavg, markdown_table, prepare_out_dir, save_figure, write_json, write_text
+import runio
+
+from ._common import ExperimentError, loadavg, markdown_table, save_figure, write_json, write_text
 
 SEGMENT_FRACTIONS = (0.10, 0.25, 0.50)
 LOCATIONS = ("inside", "start", "end")
@@ -556,8 +558,8 @@ def figure(path, res: dict, repros: dict) -> None:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m experiments.update_study", description=__doc__.splitlines()[0])
-    p.add_argument("--out", help="output folder (must be empty or new)")
-    p.add_argument("--overwrite", action="store_true", help="allow writing into a non-empty --out")
+    p.add_argument("--out", help="output folder (new or empty, unless --overwrite)")
+    p.add_argument("--overwrite", action="store_true", help="replace a non-empty --out's contents with this run's")
     p.add_argument("--quick", action="store_true", help="few repeats and a 20k-sample benchmark (for tests)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--_bench-worker", dest="bench_worker", help=argparse.SUPPRESS)
@@ -567,20 +569,21 @@ def main(argv=None) -> int:
         return 0
     if not args.out:
         p.error("--out is required")
-    try:
-        out = prepare_out_dir(args.out, args.overwrite)
+    return runio.cli_main(lambda: _main(args), errors=(ExperimentError,))
+
+
+def _main(args) -> int:
+    with runio.RunFolder(args.out, overwrite=args.overwrite, expected_bytes=2e6) as run_dir:
         start = time.perf_counter()
         res, repros = run(quick=args.quick, progress=not args.no_progress)
         res["runtime_s"] = time.perf_counter() - start
-        figure(out / "update.png", res, repros)
+        res["run_id"] = run_dir.id
+        figure(run_dir.path("update.png"), res, repros)
         text = table_markdown(res)
-        write_text(out / "update.md", text)
-        write_json(out / "update.json", res)
-    except ExperimentError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        write_text(run_dir.path("update.md"), text)
+        write_json(run_dir.path("update.json"), res)
     print(text)
-    print(f"wrote {out / 'update.json'}, {out / 'update.md'}, {out / 'update.png'}")
+    print(f"wrote update.json, update.md, update.png, run.json to {run_dir.out} (run {run_dir.id})")
     return 0
 
 

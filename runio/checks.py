@@ -13,13 +13,13 @@ __all__ = ["check_limit", "check_free_space", "available_memory_bytes", "format_
 
 
 def format_bytes(n: float) -> str:
-    """``1536 -> '1.5 KiB'`` (binary units)."""
+    """``1.5e6 -> '1.5 MB'`` (decimal units, as the ``--max-memory-gb`` flags count)."""
     n = float(n)
-    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
-        if abs(n) < 1024 or unit == "TiB":
+    for unit in ("B", "kB", "MB", "GB"):
+        if abs(n) < 1000:
             return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
-        n /= 1024
-    return f"{n:.1f} TiB"  # pragma: no cover
+        n /= 1000
+    return f"{n:.1f} TB"
 
 
 def format_seconds(s: float) -> str:

@@ -30,7 +30,7 @@ def describe_os_error(exc: OSError) -> str:
     where = _STAGE.sub("", where) if isinstance(where, str) else where  # name the file where it would be
     what = "cannot write" if exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT, errno.EROFS) else "cannot access"
     if where is None:
-        return f"{type(exc).__name__}: {why}" + (f" (errno {code})" if code else "")
+        return (f"{type(exc).__name__}: {why} (errno {code})" if code else why)
     return f"{what} {where}: {why}" + (f" (errno {code})" if code else "")
 
 

@@ -3,14 +3,12 @@
 ``sim`` knows robots and physics; it never imports ``dmpplus`` or ``experiments``.
 """
 
-import ctypes.util
-import os
+from ._gl import choose_before_import
 
-# Off-screen rendering needs a GL backend chosen before mujoco is imported. EGL works headless
-# (Mesa llvmpipe on a CPU); where libEGL is missing, the variable is left alone so that importing
-# mujoco cannot fail, and the optional PNG snapshot is skipped with a message (sim.render).
-if "MUJOCO_GL" not in os.environ and ctypes.util.find_library("EGL"):
-    os.environ["MUJOCO_GL"] = "egl"
+# Off-screen rendering needs a GL backend chosen before mujoco is imported (EGL where libEGL
+# exists); a value mujoco does not know is set aside so that ``import sim`` cannot fail on it, and
+# is reported only when a PNG snapshot is asked for (sim._gl, sim.render).
+choose_before_import()
 
 from .drawing import DrawingResult  # noqa: E402
 from .errors import IKError, PathError, SimError, TorqueLimitError, UnstableSimulationError  # noqa: E402

@@ -1,4 +1,8 @@
-"""Atomic file writing: a temporary file in the target directory, then ``os.replace``."""
+"""Atomic file writing: a temporary file in the target directory, then ``os.replace``.
+
+Every file gets :data:`runio.FILE_MODE`, the one mode of the project's outputs (``runio`` is the
+output policy shared with ``experiments``; it imports neither ``sim`` nor ``dmpplus``).
+"""
 
 from __future__ import annotations
 
@@ -9,6 +13,9 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
+
+from runio import FILE_MODE
+from runio.write import with_filename
 
 __all__ = ["atomic_write", "write_json_atomic", "write_npz_atomic"]
 
@@ -23,12 +30,15 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[Any], None], *, 
             write(f)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, FILE_MODE)  # mkstemp makes it owner-only
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(exc, OSError):
+            raise with_filename(exc, path, tmp) from None
         raise
     return path
 

@@ -1,6 +1,9 @@
 """Benchmark (measures, does not assert): drawing and teaching speed, IK accuracy and cost.
 
-    python -m sim.bench [--out out/bench.json] [--repeat 3]
+    python -m sim.bench [--out DIR [--overwrite]] [--repeat 3]
+
+Prints the results as JSON; with ``--out`` also writes ``DIR/bench.json`` and ``DIR/run.json`` as
+one set (:mod:`runio`: the folder is checked and locked before the benchmark starts).
 """
 
 from __future__ import annotations
@@ -17,7 +20,10 @@ import time
 import numpy as np
 import pinocchio as pin
 
+import runio
+
 from ._io import write_json_atomic
+from .errors import SimError
 from .paths import circle, figure_eight
 
 __all__ = ["run_benchmark", "main"]
@@ -68,16 +74,24 @@ def run_benchmark(repeat: int = 3) -> dict:
 def main(argv: list[str] | None = None) -> int:
     """Entry point: print the benchmark as JSON (and write it with ``--out``)."""
     ap = argparse.ArgumentParser(prog="python -m sim.bench", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", default=None, help="optional JSON output path (e.g. out/bench.json)")
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--out", default=None, help="optional output folder for bench.json (new or empty, unless --overwrite)")
+    ap.add_argument("--overwrite", action="store_true", help="replace a non-empty --out's contents with this run's")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per workload, best kept (>= 1, default 3)")
     args = ap.parse_args(argv)
+    return runio.cli_main(lambda: _main(args), errors=(SimError,))
+
+
+def _main(args) -> int:
     if args.repeat < 1:
-        print("error: --repeat must be >= 1", file=sys.stderr)
-        return 2
-    res = run_benchmark(args.repeat)
+        raise SimError(f"--repeat must be >= 1; got {args.repeat}")
+    if args.out is None:
+        print(json.dumps(run_benchmark(args.repeat), indent=2))
+        return 0
+    with runio.RunFolder(args.out, overwrite=args.overwrite, expected_bytes=1e5) as run:
+        res = {"run_id": run.id, **run_benchmark(args.repeat)}
+        write_json_atomic(run.path("bench.json"), res)
     print(json.dumps(res, indent=2))
-    if args.out:
-        write_json_atomic(args.out, res)
+    print(f"wrote bench.json, run.json to {run.out} (run {run.id})")
     return 0
 
 

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+from ._gl import check_rendering
 from ._io import atomic_write
 from .errors import RenderingUnavailableError, SimError
 
@@ -59,6 +60,7 @@ def render_snapshot(
     camera: str = "overview",
 ) -> Path:
     """Render the scene with the arm at ``q`` (default: the drawing-centre posture) and ``ink_xy`` (M, 2) as dots."""
+    check_rendering()  # the GL backend is checked here, when rendering is asked for, not at import
     if not (16 <= width <= 4096 and 16 <= height <= 4096):
         raise SimError(f"width and height must be 16-4096 pixels; got {width} x {height}")
     m = robot.model

@@ -1,10 +1,12 @@
 """Command line: simulated kinesthetic teaching of a figure eight, with a figure.
 
-    python -m sim.teach --out DIR [--seed 0] [--duration 10] [--path HAND.npy --rate 50]
+    python -m sim.teach --out DIR [--overwrite] [--seed 0] [--duration 10] [--path HAND.npy --rate 50]
+                        [--max-sim-s 3600] [--max-memory-gb G]
 
 Writes ``DIR/teaching.npz`` (``t``, ``y`` 50 Hz recording; ``intended_t``,
-``intended``; ``hand``), ``DIR/teaching.json`` and ``DIR/teaching.png``
-(matplotlib, imported here only).
+``intended``; ``hand``), ``DIR/teaching.json`` (with the run id), ``DIR/teaching.png``
+(matplotlib, imported here only) and ``DIR/run.json`` as one set, under the output policy of
+:mod:`runio` (simulated time and memory estimated and checked before any work).
 """
 
 from __future__ import annotations
@@ -13,10 +15,13 @@ import os
 
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
 import numpy as np
+
+import runio
 
 from ._io import atomic_write, write_json_atomic, write_npz_atomic
 from .errors import SimError
@@ -71,38 +76,66 @@ def plot_teaching(rec, png_path: str | os.PathLike[str]) -> Path:
         plt.close(fig)
 
 
+#: Peak memory per simulated second of teaching (measured with ru_maxrss on 20 s and 80 s eights
+#: at 500 Hz physics: 0.98 MB/s; rounded up).
+MEMORY_BYTES_PER_SIM_S = 1.5e6
+#: teaching.npz per simulated second (measured: 6 kB/s) plus the figure (~0.2 MB), rounded up.
+OUTPUT_BYTES_PER_SIM_S = 1.0e4
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the process exit code (0 ok, 2 refused input)."""
+    """Entry point; returns the process exit code (0 ok, 2 refused input, 1 environment, 130 Ctrl-C)."""
+    from .draw import add_limit_flags
+
     ap = argparse.ArgumentParser(prog="python -m sim.teach", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", required=True, help="output directory")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", required=True, help="output folder (new or empty, unless --overwrite)")
+    ap.add_argument("--overwrite", action="store_true", help="replace a non-empty --out's contents with this run's")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the simulated hand, >= 0 (default 0)")
     ap.add_argument("--duration", type=float, default=10.0, help="duration of the default figure eight (s)")
     ap.add_argument("--path", default=None, help="optional (P, 2) .npy hand path in metres instead of the eight")
     ap.add_argument("--rate", type=float, default=50.0, help="sample rate of --path (Hz)")
+    add_limit_flags(ap)
     args = ap.parse_args(argv)
-    try:
+    return runio.cli_main(lambda: _main(args), errors=(SimError,))
+
+
+def _main(args) -> int:
+    from .draw import default_memory_limit_gb
+    from .teaching import HandModel
+
+    if args.seed < 0:
+        raise SimError(f"--seed must be >= 0; got {args.seed}")
+    if args.path:
+        from .draw import _load_path
+
+        hand_xy = _load_path(args.path)
+        if not (np.isfinite(args.rate) and args.rate > 0):
+            raise SimError(f"--rate must be a positive number of Hz; got {args.rate}")
+        duration_s, rate = (len(hand_xy) - 1) / args.rate, args.rate
+    else:
+        if not (np.isfinite(args.duration) and args.duration > 0):
+            raise SimError(f"--duration must be a positive number of seconds; got {args.duration}")
+        hand_xy, duration_s, rate = None, args.duration, 50.0
+    sim_s = duration_s + HandModel().settle_s
+    limit_gb = default_memory_limit_gb() if args.max_memory_gb is None else args.max_memory_gb
+    runio.check_limit("simulated time", sim_s, args.max_sim_s, unit="s", flag="--max-sim-s")
+    runio.check_limit("memory", MEMORY_BYTES_PER_SIM_S * sim_s, limit_gb * 1e9, unit="bytes", flag="--max-memory-gb")
+    with runio.RunFolder(args.out, overwrite=args.overwrite, expected_bytes=OUTPUT_BYTES_PER_SIM_S * sim_s + 5e5) as run:
         from .paths import figure_eight
         from .robot import DrawingRobot
         from .teaching import teach
 
-        if args.path:
-            from .draw import _load_path
-
-            hand_xy, rate = _load_path(args.path), args.rate
-        else:
-            hand_xy, rate = figure_eight(duration_s=args.duration, rate_hz=50.0), 50.0
+        if hand_xy is None:
+            hand_xy = figure_eight(duration_s=args.duration, rate_hz=50.0)
         robot = DrawingRobot()
         rec = teach(robot, hand_xy, rate, seed=args.seed)
-        out = Path(args.out)
-        write_npz_atomic(out / "teaching.npz", t=rec.t, y=rec.y, q=rec.q, intended_t=rec.intended_t,
+        write_npz_atomic(run.path("teaching.npz"), t=rec.t, y=rec.y, q=rec.q, intended_t=rec.intended_t,
                          intended=rec.intended, hand=rec.hand)
-        write_json_atomic(out / "teaching.json", rec.metrics())
-        png = plot_teaching(rec, out / "teaching.png")
-        print((out / "teaching.json").read_text().rstrip())
-        print(f"wrote {out / 'teaching.npz'}, {out / 'teaching.json'} and {png}")
-    except SimError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        meta = {**rec.metrics(), "run_id": run.id}
+        write_json_atomic(run.path("teaching.json"), meta)
+        plot_teaching(rec, run.path("teaching.png"))
+    print(json.dumps(runio.write.jsonable(meta), indent=2, sort_keys=True))
+    print(f"wrote teaching.npz, teaching.json, teaching.png, run.json to {run.out} (run {run.id})")
     return 0
 
 

@@ -147,7 +147,7 @@ def test_limits_name_the_estimate_and_the_flag():
     with pytest.raises(RunError, match=r"would need 5e\+05 s \(5.8 days\) of simulated time; the limit is 3.6e\+03 s "
                                        r"\(raise it with --max-sim-s"):
         check_limit("simulated time", 5e5, 3600.0, unit="s", flag="--max-sim-s")
-    with pytest.raises(RunError, match=r"373.0 GiB of memory; the limit is 2.0 GiB \(raise it with --max-memory-gb"):
+    with pytest.raises(RunError, match=r"400.5 GB of memory; the limit is 2.1 GB \(raise it with --max-memory-gb"):
         check_limit("memory", 373 * 2**30, 2 * 2**30, unit="bytes", flag="--max-memory-gb")
     with pytest.raises(RunError, match="cannot be estimated"):
         check_limit("memory", float("nan"), 1.0, unit="bytes", flag="--max-memory-gb")
@@ -157,7 +157,7 @@ def test_too_little_free_space_is_refused_before_any_work(tmp_path, monkeypatch)
     import shutil
 
     monkeypatch.setattr(shutil, "disk_usage", lambda p: shutil._ntuple_diskusage(10**9, 10**9 - 1000, 1000))
-    with pytest.raises(RunError, match=r"has 1000 B free; this run's outputs need about 1.0 MiB"):
+    with pytest.raises(RunError, match=r"has 1.0 kB free; this run.s outputs need about 1.0 MB"):
         RunFolder(tmp_path / "o").__enter__()
     assert not (tmp_path / "o").exists()
 

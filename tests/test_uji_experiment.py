@@ -6,13 +6,15 @@ tenth of the DMP's MSE or less. Skipped when the shared subset is not next to th
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
 
 from experiments import uji
 
-DATA_DIR = Path(__file__).resolve().parents[2] / "shared" / "data" / "uji"
+#: the shared data folder beside the checkout (``$DMPPLUS_SHARED`` overrides it, e.g. from a worktree)
+DATA_DIR = Path(os.environ.get("DMPPLUS_SHARED") or Path(__file__).resolve().parents[2] / "shared") / "data" / "uji"
 SUBSET = DATA_DIR / "ujipenchars2-subset.txt"
 
 pytestmark = pytest.mark.skipif(not SUBSET.is_file(), reason=f"shared UJI subset absent: {SUBSET}")
@@ -88,13 +90,15 @@ def test_a_non_empty_out_dir_is_refused_without_overwrite(result, capsys):
     assert (out / "table2.json").read_bytes() == before
 
 
-def test_overwrite_writes_into_a_non_empty_dir(tmp_path):
+def test_overwrite_replaces_the_folder_contents_as_a_whole(tmp_path):
     (tmp_path / "keep.txt").write_text("x")
     report = uji.run(tmp_path, data=SUBSET, chars=["c"], overwrite=True, perturbations=0,
                      with_sensitivity=False, progress=False)
     assert report["chars"]["c"]["n_samples"] == 6
-    assert (tmp_path / "keep.txt").read_text() == "x"
-    assert json.loads((tmp_path / "table2.json").read_text())["chars"] == report["chars"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*uji.OUTPUT_FILES, "run.json"])
+    table = json.loads((tmp_path / "table2.json").read_text())
+    assert table["chars"] == report["chars"]
+    assert table["run_id"] == json.loads((tmp_path / "run.json").read_text())["run_id"]
 
 
 def test_unknown_writer_is_an_error_naming_the_present_writers(tmp_path, capsys):

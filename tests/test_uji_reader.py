@@ -7,6 +7,7 @@ import io
 import pickle
 import urllib.error
 import urllib.request
+import os
 from collections import Counter
 from pathlib import Path
 
@@ -30,7 +31,8 @@ from dmpplus.datasets import (
     read_uji,
 )
 
-SUBSET_DIR = Path(__file__).resolve().parents[2] / "shared" / "data" / "uji"
+#: the shared data folder beside the checkout (``$DMPPLUS_SHARED`` overrides it, e.g. from a worktree)
+SUBSET_DIR = Path(os.environ.get("DMPPLUS_SHARED") or Path(__file__).resolve().parents[2] / "shared") / "data" / "uji"
 SUBSET = SUBSET_DIR / "ujipenchars2-subset.txt"
 needs_subset = pytest.mark.skipif(not SUBSET.is_file(), reason=f"{SUBSET} is absent")
 
@@ -98,6 +100,8 @@ def test_subset_drop_duplicates_removes_only_consecutive_repeats():
 @needs_subset
 def test_load_uji_without_path_reads_the_shared_subset(monkeypatch, tmp_path):
     monkeypatch.delenv("DMPPLUS_UJI", raising=False)
+    if uji.default_subset_path() is None:  # $DMPPLUS_SHARED pointed elsewhere (a worktree)
+        pytest.skip("the shared subset is not beside this checkout")
     assert uji.default_subset_path().resolve() == SUBSET.resolve()
     assert load_uji(cache_dir=tmp_path, download=False) == read_uji(SUBSET)
     assert load_uji(SUBSET, drop_duplicates=False) == read_uji(SUBSET, drop_duplicates=False)

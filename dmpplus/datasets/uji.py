@@ -119,6 +119,9 @@ class UJISample:
     writer: str
     repetition: int
     strokes: tuple[np.ndarray, ...]
+    #: where the sample was read from: the source's name and the line of its WORD (0: not from a file)
+    source: str = ""
+    lineno: int = 0
 
     def __post_init__(self) -> None:
         strokes = []
@@ -133,6 +136,11 @@ class UJISample:
             strokes.append(array)
         object.__setattr__(self, "strokes", tuple(strokes))
         object.__setattr__(self, "repetition", int(self.repetition))
+
+    @property
+    def where(self) -> str:
+        """``'ujipenchars2.txt, line 1234'`` (or ``'not read from a file'``), for messages."""
+        return f"{self.source}, line {self.lineno}" if self.lineno else "not read from a file"
 
     @property
     def n_strokes(self) -> int:
@@ -184,7 +192,11 @@ def units_per_mm_for(writer: str) -> float:
 
 # ----------------------------------------------------------------------------- parsing
 
-_WORD_RE = re.compile(r"WORD\s(?P<label>.+?)\s+(?P<writer>\S+)-(?P<rep>\d+)")
+_WORD_RE = re.compile(r"WORD\s(?P<label>.+?)\s+(?P<writer>\S+)-(?P<rep>[0-9]+)")
+#: an integer in ASCII digits (Python's int() also takes other scripts' digits; the format does not)
+_INT_RE = re.compile(r"[+-]?[0-9]+")
+#: |coordinate| above this is not a tablet reading (and would overflow int64 on the way)
+MAX_ABS_UNITS = 10**9
 
 
 class _Pending:
@@ -222,8 +234,10 @@ def _parse_points(
     def fail(problem: str) -> UJIFormatError:
         return UJIFormatError(problem, source, lineno, line)
 
-    if len(tokens) < 2 or not re.fullmatch(r"[+-]?\d+", tokens[1]):
-        raise fail("expected 'POINTS <n> # x1 y1 x2 y2 ...' with an integer point count n")
+    if len(tokens) < 2 or not _INT_RE.fullmatch(tokens[1]):
+        raise fail("expected 'POINTS <n> # x1 y1 x2 y2 ...' with an integer point count n (ASCII digits)")
+    if len(tokens[1].lstrip("+-")) > 9:
+        raise fail(f"POINTS count {tokens[1][:20]!r} is too large; expected at most 10^9 points")
     n_points = int(tokens[1])
     if n_points < 1:
         raise fail(f"POINTS says {n_points} points; expected a positive point count")
@@ -239,11 +253,13 @@ def _parse_points(
         raise fail(
             f"POINTS says {n_points} points but {len(coords) // 2} coordinate pairs follow"
         )
-    try:
-        values = np.array(coords, dtype=np.int64)
-    except ValueError:
-        bad = next(c for c in coords if not re.fullmatch(r"[+-]?\d+", c))
-        raise fail(f"coordinate {bad!r} is not an integer; expected integer tablet units")
+    bad = next((c for c in coords if not _INT_RE.fullmatch(c)), None)
+    if bad is not None:
+        raise fail(f"coordinate {bad!r} is not an integer; expected integer tablet units in ASCII digits")
+    big = next((c for c in coords if len(c.lstrip("+-")) > 10 or abs(int(c)) > MAX_ABS_UNITS), None)
+    if big is not None:
+        raise fail(f"coordinate {big[:24]!r} is out of range; expected |value| <= {MAX_ABS_UNITS} tablet units")
+    values = np.array(coords, dtype=np.int64)
     return values.reshape(n_points, 2)
 
 
@@ -291,7 +307,7 @@ def parse_uji(
             )
         samples.append(
             UJISample(pending.label, pending.writer, pending.repetition,
-                      tuple(pending.strokes))
+                      tuple(pending.strokes), source=source, lineno=pending.word_lineno)
         )
         pending = None
 
@@ -335,7 +351,7 @@ def parse_uji(
                     "expected POINTS lines or the next WORD",
                     source, lineno, line,
                 )
-            if len(tokens) != 2 or not tokens[1].isdigit() or int(tokens[1]) < 1:
+            if len(tokens) != 2 or not re.fullmatch(r"[0-9]{1,9}", tokens[1]) or int(tokens[1]) < 1:
                 raise UJIFormatError(
                     "expected 'NUMSTROKES <k>' with a positive integer k",
                     source, lineno, line,
