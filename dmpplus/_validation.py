@@ -112,3 +112,25 @@ def point(value, n_dims: int, name: str) -> np.ndarray:
     if arr.ndim != 1 or arr.shape[0] != n_dims:
         raise DMPError(f"{name} must have {n_dims} dimension(s), like the demonstration; got shape {arr.shape}")
     return arr.copy()
+
+
+# ---------------------------------------------------------------------------- size limits
+#: Working memory one call may allocate (bytes). Estimates above it are refused with DMPError
+#: rather than left to fail (MemoryError, swapping, or a crash inside BLAS).
+MEMORY_BUDGET = 1 << 30
+#: Time one fit may take (seconds), estimated from the rates measured on the project's 2-core
+#: machine (see README, "Sizes"). Estimates above it are refused.
+TIME_BUDGET = 120.0
+
+
+def check_budget(n_bytes: float, what: str, remedy: str, seconds: float | None = None) -> None:
+    """Raise :class:`DMPError` if ``what`` would need more than the memory or time budget."""
+    if n_bytes > MEMORY_BUDGET:
+        raise DMPError(
+            f"{what} would need about {n_bytes / 2**20:.0f} MiB of working memory, above the "
+            f"{MEMORY_BUDGET / 2**20:.0f} MiB budget; use {remedy}"
+        )
+    if seconds is not None and seconds > TIME_BUDGET:
+        raise DMPError(
+            f"{what} would take about {seconds:.0f} s, above the {TIME_BUDGET:.0f} s budget; use {remedy}"
+        )

@@ -87,3 +87,81 @@ def euler_step(
     z_next = z + step * (alpha_z * (beta_z * (goal - y) - z) + f + coupling)
     y_next = y + step * z
     return y_next, z_next
+
+
+#: An accepted step is at most this fraction of the stability limit :func:`euler_step_limit`.
+#: For the default critically damped gains that is ``dt / tau <= 3 / alpha_z`` (at least 9.3
+#: steps per movement at ``alpha_z = 25``). Measured (DMP+ N = 10 on a figure eight, the step
+#: fixed and ``alpha_z`` raised): the reproduction MSE grows 1.6-1.9x from 0.5 to 0.7 of the
+#: limit, another 2-3x to 0.8, 6-10x more to 0.9 and 150-1000x more at the limit itself (15.6 m^2
+#: on a 0.1 m figure at 51 samples and ``alpha_z = 200``, the case of issue 9).
+STEP_SAFETY = 0.75
+
+
+def euler_step_limit(alpha_z: float, beta_z: float) -> float:
+    """Largest normalised step ``dt / tau`` for which explicit Euler of eq. (1) is stable.
+
+    Eq. (1) in normalised time is linear with system matrix ``[[0, 1], [-alpha_z beta_z, -alpha_z]]``,
+    eigenvalues ``lambda`` the roots of ``lambda^2 + alpha_z lambda + alpha_z beta_z``. Explicit
+    Euler multiplies each mode by ``1 + a lambda`` per step, so it is stable iff
+    ``|1 + a lambda| < 1`` for both: ``a < 2 / max|lambda|`` for real roots (``beta_z <= alpha_z / 4``)
+    and ``a < -2 Re(lambda) / |lambda|^2 = 1 / beta_z`` for complex ones. At critical damping
+    (the paper's ``beta_z = alpha_z / 4``) both give ``4 / alpha_z``.
+    """
+    disc = alpha_z * alpha_z - 4.0 * alpha_z * beta_z
+    if disc >= 0.0:
+        return 2.0 / (0.5 * (alpha_z + np.sqrt(disc)))
+    return 1.0 / beta_z
+
+
+def max_step(alpha_z: float, beta_z: float) -> float:
+    """The largest normalised step the library accepts: ``STEP_SAFETY * euler_step_limit``."""
+    return STEP_SAFETY * euler_step_limit(alpha_z, beta_z)
+
+
+def hermite(y0: np.ndarray, y1: np.ndarray, m0: np.ndarray, m1: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Cubic Hermite interpolation between nodes ``y0``, ``y1`` ``(M, D)`` with tangents ``m0``, ``m1``.
+
+    Tangents are per node step (a derivative times the step), ``s`` ``(M,)`` in ``[0, 1]``.
+    """
+    s = s[:, None]
+    s2 = s * s
+    s3 = s2 * s
+    return (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * m0 + (3 * s2 - 2 * s3) * y1 + (s3 - s2) * m1
+
+
+def sample_nodes(nodes: np.ndarray, q: np.ndarray, snap: float = 1e-6) -> np.ndarray:
+    """The movement through Euler nodes ``nodes`` ``(K, D)`` (``K >= 2``) at fractional node indices ``q``.
+
+    Between nodes ``k`` and ``k + 1`` it is the cubic Hermite interpolant whose tangent (per step)
+    at node ``k >= 1`` is ``(y[k+1] - y[k-1]) / 2``: the mean of the two adjacent Euler steps
+    ``a z[k-1]`` and ``a z[k]`` (an Euler step moves ``y`` by exactly ``a z``), i.e. the velocity
+    the Euler states themselves give at the node, to second order. At node 0 it is the first step
+    ``y[1] - y[0] = a z[0]``, the start velocity. ``q`` within ``snap`` of an integer returns that
+    node bit for bit, so a grid that lands on nodes reproduces the Euler states exactly. Needs
+    ``q <= K - 2`` for the central tangent at the right node (``K - 1`` falls back to a one-sided one).
+    """
+    last = nodes.shape[0] - 1
+    r = np.rint(q)
+    on = np.abs(q - r) <= snap * np.maximum(1.0, r)
+    if on.all():
+        return nodes[r.astype(np.int64)]
+    qs = np.where(on, r, q)
+    k = np.minimum(np.floor(qs), last - 1)
+    u = qs - k  # in [0, 1]; exactly 0 or 1 on a node, where the weights below are exactly 0 and 1
+    k = k.astype(np.int64)
+    u2 = u * u
+    u3 = u2 * u
+    h10, h11 = u3 - 2 * u2 + u, u3 - u2
+    h01 = 3 * u2 - 2 * u3
+    # the Catmull-Rom form: weights of nodes k-1, k, k+1, k+2, with one virtual node at each end
+    # (2 y[0] - y[1] and 2 y[K-1] - y[K-2]) giving the one-sided end tangents
+    pad = np.empty((nodes.shape[0] + 2, nodes.shape[1]))
+    pad[1:-1] = nodes
+    pad[0] = 2.0 * nodes[0] - nodes[1]
+    pad[-1] = 2.0 * nodes[-1] - nodes[-2]
+    out = (-0.5 * h10)[:, None] * pad[k]
+    out += (1.0 - h01 - 0.5 * h11)[:, None] * pad[k + 1]
+    out += (h01 + 0.5 * h10)[:, None] * pad[k + 2]
+    out += (0.5 * h11)[:, None] * pad[k + 3]
+    return out

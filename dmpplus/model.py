@@ -12,7 +12,8 @@ from typing import Any, ClassVar
 import numpy as np
 
 from . import _validation as v
-from .dynamics import euler_step, forcing_targets, integrate, phase
+from .dynamics import euler_step, euler_step_limit, forcing_targets, hermite, integrate, phase, sample_nodes
+from .dynamics import max_step as accepted_step
 from .errors import DMPError
 from .kernels import CHUNK_ROWS, gaussian_basis, place_kernels, truncated_basis, truncation_radius
 from .regression import global_least_squares, lwr_with_bias, lwr_without_bias
@@ -51,6 +52,7 @@ class _MovementPrimitive:
         self.alpha_x = v.positive_float(self.alpha_z / 3.0 if alpha_x is None else alpha_x, "alpha_x")
         self._state: dict[str, Any] | None = None
         self._reproduction: np.ndarray | None = None  # cached rollout on the training grid, (P, D)
+        self._node_drive_cache: np.ndarray | None = None  # the drive of eq. (1) at the training nodes
         self._online: dict[str, Any] | None = None  # partial_fit's running moments
 
     # ------------------------------------------------------------------ parameters
@@ -190,6 +192,7 @@ class _MovementPrimitive:
         y2, was_1d = v.samples(y, t.shape[0])
         dt = v.require_uniform(t)
         duration = float(t[-1] - t[0])
+        self._check_step(dt / duration, t.shape[0], "fit")
         goal = y2[-1].copy()
         f, z0 = forcing_targets(y2, dt, duration, goal, self.alpha_z, self.beta_z)
         x = phase(np.arange(f.shape[0]) * dt, duration, self.alpha_x)
@@ -216,6 +219,60 @@ class _MovementPrimitive:
     def _after_fit(self) -> None:
         """Called whenever the learned parameters change: drops derived caches."""
         self._reproduction = None
+        self._node_drive_cache = None
+
+    # ------------------------------------------------------------------ the integrator
+    # Every reproduction (rollout, stepper, update) is the explicit Euler recursion of eq. (1) on
+    # the model's own nodes: node k sits at normalised time k * a, a = dt / T (the training step
+    # over the training duration), or a / n_sub where the caller asks for a finer step. In
+    # normalised time the nodes do not depend on the playback duration, so a playback of any
+    # duration and any output grid sample one movement. Hooks for later work:
+    # - a per-dimension goal scaling (or any phase-only change of the forcing) belongs in
+    #   `_node_drive` (it multiplies the drive per dimension; keep the cache keyed on it);
+    # - a closed-loop (state-dependent) coupling term cannot use the linear filter of
+    #   `integrate`: run `DMPStepper` (it shares `_node_drive` and `euler_step`), or add a per-node
+    #   loop next to `integrate` in `_nodes` calling `euler_step(..., coupling)`.
+    def _node_drive(self, s: dict[str, Any], n_nodes: int, n_sub: int = 1) -> np.ndarray:
+        """The drive of eq. (1) at nodes ``0..n_nodes-1``, ``(n_nodes, D)``; cached on the training nodes.
+
+        Node ``k`` has phase ``exp(-alpha_x k (dt / n_sub) / T)``, computed as for the training grid.
+        """
+        n_train = s["n_samples"]
+        if n_sub == 1:
+            if self._node_drive_cache is None:
+                x = phase(np.arange(n_train) * s["dt"], s["duration"], self.alpha_x)
+                self._node_drive_cache = self._drive(x, s)
+                self._node_drive_cache.setflags(write=False)
+            if n_nodes <= n_train:
+                return self._node_drive_cache[:n_nodes]
+            x = phase(np.arange(n_train, n_nodes) * s["dt"], s["duration"], self.alpha_x)
+            return np.vstack([self._node_drive_cache, self._drive(x, s)])
+        x = phase(np.arange(n_nodes) * (s["dt"] / n_sub), s["duration"], self.alpha_x)
+        return self._drive(x, s)
+
+    def _node_step(self, s: dict[str, Any], n_sub: int = 1) -> float:
+        """Normalised Euler step ``a = dt / T`` (divided by ``n_sub``)."""
+        return s["dt"] / s["duration"] if n_sub == 1 else (s["dt"] / n_sub) / s["duration"]
+
+    def _check_step(self, step: float, n_samples: int, what: str) -> None:
+        """Refuse a normalised step beyond :func:`dmpplus.dynamics.max_step` for these gains."""
+        limit = accepted_step(self.alpha_z, self.beta_z)
+        if not step <= limit:
+            need = int(np.ceil(1.0 / limit)) + 1
+            raise DMPError(
+                f"{what}: the explicit Euler step dt/T = {step:.4g} is beyond what the gains allow "
+                f"(alpha_z = {self.alpha_z:g}, beta_z = {self.beta_z:g}: Euler of eq. (1) is stable below "
+                f"{euler_step_limit(self.alpha_z, self.beta_z):.4g} and accepted up to {limit:.4g}); "
+                f"use at least {need} samples over the movement (got {n_samples}), or smaller alpha_z/beta_z"
+            )
+
+    def _nodes(self, s, n_nodes: int, y0, z0, g, n_sub: int = 1) -> np.ndarray:
+        """Euler states ``y`` at nodes ``0..n_nodes-1`` ``(n_nodes, D)`` for the given endpoints."""
+        default = y0 is s["start"] and z0 is s["z0"] and g is s["goal"]
+        if default and n_sub == 1 and n_nodes <= s["n_samples"]:
+            return self._training_reproduction()[:n_nodes]
+        f = self._node_drive(s, max(n_nodes - 2, 0), n_sub)
+        return integrate(f, y0, z0, g, self._node_step(s, n_sub), self.alpha_z, self.beta_z, n_nodes)
 
     def _training_reproduction(self) -> np.ndarray:
         """The reproduction on the training grid with the learned endpoints, ``(P, D)``; cached.
@@ -225,8 +282,8 @@ class _MovementPrimitive:
         """
         if self._reproduction is None:
             s = self._state
-            x = phase(np.arange(s["n_samples"]) * s["dt"], s["duration"], self.alpha_x)
-            f = self._drive(x, s)
+            self._check_step(self._node_step(s), s["n_samples"], "rollout")
+            f = self._node_drive(s, s["n_samples"])
             self._reproduction = integrate(
                 f, s["start"], s["z0"], s["goal"], s["dt"] / s["duration"], self.alpha_z, self.beta_z, s["n_samples"]
             )
@@ -276,48 +333,78 @@ class _MovementPrimitive:
         z0 = s["z0"] if start_velocity is None else tau * v.point(start_velocity, d, "start_velocity")
         return y0, g, z0
 
-    def rollout(self, t=None, *, start=None, goal=None, duration=None, start_velocity=None) -> np.ndarray:
-        """Reproduce the movement by explicit Euler integration of eq. (1).
+    def _substeps(self, s, tau: float, max_step) -> int:
+        """Euler nodes per model step for a playback of ``tau`` seconds and a ``max_step`` in seconds."""
+        if max_step is None:
+            return 1
+        max_step = v.positive_float(max_step, "max_step (seconds)")
+        h = self._node_step(s) * tau  # the model's step in playback seconds
+        n = int(np.ceil(h / max_step * (1.0 - 1e-12)))
+        return max(1, n)
 
-        ``t``: times ``(P,)`` in seconds (default: the training grid). The movement plays over
-        ``duration`` seconds (default: the span of ``t``), so a grid spanning another time plays it
-        faster or slower (temporal scaling, ``tau = duration``); samples beyond ``duration`` show the
-        convergence to the goal. ``start``/``goal`` replace the demonstration's endpoints;
-        ``start_velocity`` (units/s) replaces the demonstration's initial velocity, which is kept in
-        ``tau``-scaled form so it plays correctly at any duration. A uniform grid is reproduced
-        without a per-sample Python loop; a non-uniform one by Euler steps of its own sizes.
-        Returns ``(P, D)``, or ``(P,)`` if fitted on a 1-D demonstration.
+    def rollout(
+        self, t=None, *, start=None, goal=None, duration=None, start_velocity=None, max_step=None
+    ) -> np.ndarray:
+        """Reproduce the movement at times ``t``: explicit Euler of eq. (1) on the model's own step.
+
+        ``t``: times ``(P,)`` in seconds, increasing, any spacing (default: the training grid);
+        ``t[0]`` is the start of the movement. The movement plays over ``duration`` seconds
+        (default: the span of ``t``), so a grid spanning another time plays it faster or slower
+        (temporal scaling, ``tau = duration``); samples beyond ``duration`` show the convergence to
+        the goal. ``start``/``goal`` replace the demonstration's endpoints; ``start_velocity``
+        (units/s) replaces the demonstration's initial velocity, kept in ``tau``-scaled form so it
+        plays correctly at any duration.
+
+        **One movement on any grid.** The integration step is not the output grid's: the model
+        steps at its training step ``dt`` scaled with the playback (``dt * duration / T``), divided
+        evenly where ``max_step`` (seconds) asks for a finer one, and the output is the cubic
+        Hermite interpolant of those Euler states (tangents from the states themselves, see
+        :func:`dmpplus.dynamics.sample_nodes`). A time on a node returns the Euler state bit for
+        bit, so the training grid gives the training reproduction exactly, and every grid of the
+        same span samples the same function (equal to rounding, ~1e-15 relative, at shared
+        times; tested). This is movement_primitives' ``int_dt`` idea, with the default step the
+        one the forcing term was learned for (eq. (7) inverts Euler on it), so the default
+        reproduction is the demonstration's Euler-consistent one rather than a finer Euler
+        solution that departs from it (by 0.4 mm on the 10 s figure eight at dt / 4). A finer
+        ``max_step`` integrates eq. (1) more closely instead. Returns ``(P, D)``, or ``(P,)`` if
+        fitted on a 1-D demonstration.
         """
         s = self._require_fitted("rollout")
-        if t is None and duration is None and start is None and goal is None and start_velocity is None:
+        if (t is None and duration is None and start is None and goal is None and start_velocity is None
+                and max_step is None):
             y = self._training_reproduction().copy()
             return y[:, 0] if s["one_dim"] else y
         if t is None:
             t = self.training_times
             if duration is None:
                 duration = s["duration"]
-        t = v.time_vector(t, min_samples=2)
+        t = v.time_vector(t, min_samples=1 if duration is not None else 2)
         tau = float(t[-1] - t[0]) if duration is None else v.positive_float(duration, "duration")
         y0, g, z0 = self._endpoints(s, start, goal, start_velocity, tau)
-        x = phase(t - t[0], tau, self.alpha_x)
-        f = self._drive(x, s)
-        if v.is_uniform(t):
-            step = (t[-1] - t[0]) / (t.shape[0] - 1) / tau
-            y = integrate(f, y0, z0, g, step, self.alpha_z, self.beta_z, t.shape[0])
-        else:
-            y = np.empty((t.shape[0], y0.shape[0]))
-            y[0], z = y0, z0
-            steps = np.diff(t) / tau
-            for k in range(t.shape[0] - 1):
-                y[k + 1], z = euler_step(y[k], z, f[k], g, steps[k], self.alpha_z, self.beta_z)
+        n_sub = self._substeps(s, tau, max_step)
+        h = self._node_step(s, n_sub) * tau  # node spacing in playback seconds
+        q = (t - t[0]) / h
+        q_last = float(q[-1])
+        on_node = abs(q_last - round(q_last)) <= 1e-6 * max(1.0, round(q_last))
+        n_nodes = (int(round(q_last)) + 1) if on_node else (int(np.floor(q_last)) + 3)
+        n_nodes = max(n_nodes, 3)
+        v.check_budget(
+            n_nodes * s["weights"].shape[1] * 8 * 4,
+            f"rollout over {t[-1] - t[0]:.6g} s with a model step of {h:.4g} s ({n_nodes} Euler nodes)",
+            "a shorter time span, a longer duration or a larger max_step",
+        )
+        self._check_step(self._node_step(s), s["n_samples"], "rollout")
+        nodes = self._nodes(s, n_nodes, y0, z0, g, n_sub)
+        y = sample_nodes(nodes, q)
         return y[:, 0] if s["one_dim"] else y
 
-    def stepper(self, *, start=None, goal=None, duration=None, start_velocity=None) -> "DMPStepper":
-        """A closed-loop integrator: advance one Euler step at a time, with a coupling term."""
+    def stepper(self, *, start=None, goal=None, duration=None, start_velocity=None, max_step=None) -> "DMPStepper":
+        """A closed-loop integrator on the model's own step, with a coupling term (see :class:`DMPStepper`)."""
         s = self._require_fitted("stepper")
         tau = s["duration"] if duration is None else v.positive_float(duration, "duration")
         y0, g, z0 = self._endpoints(s, start, goal, start_velocity, tau)
-        return DMPStepper(self, y0, z0, g, tau)
+        self._check_step(self._node_step(s), s["n_samples"], "stepper")
+        return DMPStepper(self, y0, z0, g, tau, self._substeps(s, tau, max_step))
 
     # ------------------------------------------------------------------ persistence
     def save(self, path) -> None:
@@ -335,21 +422,42 @@ class _MovementPrimitive:
 
 
 class DMPStepper:
-    """Per-step Euler integration of a fitted model, for closed-loop use.
+    """Step-by-step integration of a fitted model, for closed-loop use.
 
-    ``step(dt, coupling)`` adds ``coupling`` ``(D,)`` to ``tau dz/dt`` of eq. (1) (an acceleration-level
-    coupling term, e.g. obstacle avoidance) and returns the new position. Without coupling, steps of
-    the training ``dt`` reproduce :meth:`rollout` to rounding.
+    ``step(dt, coupling)`` advances the time by ``dt`` seconds and returns the position. The model
+    integrates on its own nodes (its step ``h``, as :meth:`~_MovementPrimitive.rollout`), so a
+    ``dt`` larger than ``h`` is subdivided into model steps, and a time between nodes returns the
+    same cubic Hermite interpolant as ``rollout``: without coupling, any sequence of ``dt`` gives
+    the rollout's movement (bit for bit on nodes). ``coupling`` ``(D,)`` adds to ``tau dz/dt`` of
+    eq. (1) (an acceleration-level term, e.g. obstacle avoidance); it is held from the call that
+    passes a node's time for the Euler step starting at that node (explicit Euler evaluates the
+    derivative at the step's start), and also drives the step in progress that the returned
+    position interpolates. With ``dt = h`` each call is one Euler step with its coupling.
     """
 
-    def __init__(self, model: _MovementPrimitive, y0, z0, goal, duration: float) -> None:
+    #: At most this many model steps per call (a per-step Python loop; refuse rather than hang).
+    max_steps_per_call: ClassVar[int] = 2_000_000
+
+    def __init__(self, model: _MovementPrimitive, y0, z0, goal, duration: float, n_sub: int = 1) -> None:
         self._model = model
         self._s = model._state
-        self.y = np.array(y0, dtype=float)
-        self.z = np.array(z0, dtype=float)
         self.goal = np.array(goal, dtype=float)
         self.duration = float(duration)
-        self.t = 0.0
+        self._n_sub = int(n_sub)
+        self._a = model._node_step(self._s, self._n_sub)  # normalised step
+        self._h = self._a * self.duration  # seconds
+        self._k = 0  # index of the last node reached
+        self._yk = np.array(y0, dtype=float)
+        self._zk = np.array(z0, dtype=float)
+        self._z_prev: np.ndarray | None = None  # z at node k - 1 (for the tangent at node k)
+        self._ck = np.zeros_like(self._yk)  # coupling held for the Euler step from node k
+        self._q = 0.0  # current time in node units (k <= q < k + 1)
+        self.y = self._yk.copy()
+
+    @property
+    def t(self) -> float:
+        """Time since the start, in seconds."""
+        return self._q * self._h
 
     @property
     def phase(self) -> float:
@@ -357,17 +465,62 @@ class DMPStepper:
 
     @property
     def velocity(self) -> np.ndarray:
-        """Current velocity ``dy/dt`` in units/s."""
-        return self.z / self.duration
+        """Velocity ``dy/dt`` (units/s) of the interpolated movement at the current time."""
+        s = self._q - self._k
+        if s == 0.0:
+            z = self._zk if self._z_prev is None else 0.5 * (self._z_prev + self._zk)
+            return z / self.duration
+        y1, z1 = self._advance(self._ck)
+        m0 = self._a * (self._zk if self._z_prev is None else 0.5 * (self._z_prev + self._zk))
+        m1 = 0.5 * self._a * (self._zk + z1)
+        d = (6 * s * s - 6 * s) * self._yk + (3 * s * s - 4 * s + 1) * m0 + (6 * s - 6 * s * s) * y1 + (3 * s * s - 2 * s) * m1
+        return d / self._h
+
+    def _drives(self, k0: int, k1: int) -> np.ndarray:
+        """The drive at nodes ``k0..k1-1``, ``(k1 - k0, D)``."""
+        m, s = self._model, self._s
+        if self._n_sub == 1 and k1 <= s["n_samples"]:
+            return m._node_drive(s, k1)[k0:k1]
+        x = phase(np.arange(k0, k1) * (s["dt"] / self._n_sub), s["duration"], m.alpha_x)
+        return m._drive(x, s)
+
+    def _advance(self, coupling: np.ndarray, f: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The Euler step from node k (not committed)."""
+        m = self._model
+        if f is None:
+            f = self._drives(self._k, self._k + 1)[0]
+        return euler_step(self._yk, self._zk, f, self.goal, self._a, m.alpha_z, m.beta_z, coupling)
 
     def step(self, dt: float, coupling=None) -> np.ndarray:
         dt = v.positive_float(dt, "dt")
-        c = 0.0 if coupling is None else v.point(coupling, self.y.shape[0], "coupling")
-        f = self._model._drive(np.array([self.phase]), self._s)[0]
-        self.y, self.z = euler_step(
-            self.y, self.z, f, self.goal, dt / self.duration, self._model.alpha_z, self._model.beta_z, c
-        )
-        self.t += dt
+        c = np.zeros_like(self._yk) if coupling is None else v.point(coupling, self._yk.shape[0], "coupling")
+        q_end = self._q + dt / self._h
+        r = round(q_end)
+        if abs(q_end - r) <= 1e-6 * max(1.0, r):
+            q_end = float(r)
+        n_steps = int(np.floor(q_end)) - self._k
+        if n_steps > self.max_steps_per_call:
+            raise DMPError(
+                f"step(dt={dt:g}) spans {n_steps} model steps of {self._h:.4g} s; at most "
+                f"{self.max_steps_per_call} per call. Use smaller dt, or rollout() for long open-loop spans"
+            )
+        if self._q == self._k:  # on a node: this call's coupling drives the step from it
+            self._ck = c
+        drives = self._drives(self._k, self._k + n_steps) if n_steps > 0 else None
+        for j in range(n_steps):
+            y1, z1 = self._advance(self._ck, drives[j])
+            self._z_prev, self._yk, self._zk = self._zk, y1, z1
+            self._k += 1
+            self._ck = c  # the coupling in effect when this node's time is passed
+        self._q = q_end
+        s = q_end - self._k
+        if s == 0.0:
+            self.y = self._yk.copy()
+        else:
+            y1, z1 = self._advance(self._ck)
+            m0 = self._a * (self._zk if self._z_prev is None else 0.5 * (self._z_prev + self._zk))
+            m1 = 0.5 * self._a * (self._zk + z1)
+            self.y = hermite(self._yk[None], y1[None], m0[None], m1[None], np.array([s]))[0]
         return self.y.copy()
 
 

@@ -40,6 +40,7 @@ def _start(model, t, y2, duration, one_dim) -> dict[str, Any]:
     if t.shape[0] < 2:
         raise DMPError("the first chunk needs at least 2 samples (to know the time step)")
     dt = v.require_uniform(t, "t_chunk") if t.shape[0] > 2 else float(t[1] - t[0])
+    model._check_step(dt / duration, int(round(duration / dt)) + 1, "partial_fit")
     centers, widths = place_kernels(model._n_kernels_config, model.alpha_x, model.width)
     d = y2.shape[1]
     return {

@@ -171,11 +171,12 @@ def test_start_equal_to_goal_is_valid(grid):
     assert np.all(np.isfinite(out)) and mse(y, out) < 1e-4
 
 
-def test_nonuniform_rollout_grid_uses_euler_steps(grid):
+def test_nonuniform_rollout_grid_samples_the_same_movement(grid):
     m = DMPPlus(10).fit(grid, minimum_jerk(grid))
     t = np.sort(np.concatenate([grid, grid[:-1] + 1e-4]))
     y = m.rollout(t, duration=1.0)
-    assert mse(minimum_jerk(grid), np.interp(grid, t, y)) < 1e-4
+    np.testing.assert_array_equal(y[::2], m.rollout())  # the training nodes, bit for bit
+    assert mse(minimum_jerk(t), y) < 1e-4
 
 
 def test_stepper_matches_vectorised_rollout(grid):
@@ -197,9 +198,9 @@ def test_stepper_coupling_term_changes_path(grid):
 
 # ---------------------------------------------------------------- degenerate kernels
 def test_degenerate_kernels_fall_back_without_nan():
-    t = np.linspace(0.0, 1.0, 6)  # 4 targets for 30 narrow kernels: most windows are empty
+    t = np.linspace(0.0, 1.0, 14)  # 12 targets for 12 very narrow kernels: most windows are empty
     with pytest.warns(DMPWarning, match="degenerate kernels"):
-        m = DMPPlus(30).fit(t, minimum_jerk(t))
+        m = DMPPlus(12, width=400.0).fit(t, minimum_jerk(t))
     assert np.all(np.isfinite(m.weights)) and np.all(np.isfinite(m.biases))
     assert np.all(np.isfinite(m.rollout()))
 
@@ -348,8 +349,10 @@ def test_random_smooth_demos_are_reproduced_and_dmpplus_wins(demo):
 def test_start_velocity_is_in_units_per_second_at_any_duration(grid):
     m = DMPPlus(10).fit(grid, minimum_jerk(grid))
     assert m.stepper(duration=2.0, start_velocity=0.5).velocity == pytest.approx([0.5])
-    y = m.rollout(np.linspace(0.0, 2.0, 2001), start_velocity=0.5)
-    assert (y[1] - y[0]) / 1e-3 == pytest.approx(0.5, rel=1e-9)
+    h = 2.0 * (grid[1] - grid[0])  # the model's Euler step played over 2 s
+    y = m.rollout(np.array([0.0, 1e-7, h]), duration=2.0, start_velocity=0.5)
+    assert (y[2] - y[0]) / h == pytest.approx(0.5, rel=1e-9)  # the first Euler step
+    assert (y[1] - y[0]) / 1e-7 == pytest.approx(0.5, rel=1e-4)  # the interpolant's slope at the start
 
 
 def test_zero_epsilon_is_refused():
