@@ -5,6 +5,8 @@ Arrays of samples are ``(P, D)``: P samples, D dimensions; a 1-D ``(P,)`` array 
 
 from __future__ import annotations
 
+import functools
+import inspect
 import numbers
 
 import numpy as np
@@ -43,10 +45,19 @@ def kernel_count(value, name: str = "n_kernels", minimum: int = 2) -> int:
 
 
 def finite_array(a, name: str) -> np.ndarray:
+    """``a`` as a float array of real numbers, all finite; booleans, complex numbers, strings refused."""
     try:
-        arr = np.asarray(a, dtype=float)
+        raw = np.asarray(a)
     except (TypeError, ValueError) as exc:
-        raise DMPError(f"{name} must be an array of numbers; could not convert: {exc}") from None
+        raise DMPError(f"{name} must be an array of real numbers; could not convert: {exc}") from None
+    if raw.dtype.kind not in "iuf":
+        what = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes", "O": "Python objects",
+                "M": "datetimes", "m": "timedeltas", "V": "structured records"}.get(raw.dtype.kind, str(raw.dtype))
+        raise DMPError(
+            f"{name} must be an array of real numbers (int or float); got {what} (dtype {raw.dtype}"
+            + (", e.g. a ragged nested list" if raw.dtype.kind == "O" else "") + ")"
+        )
+    arr = raw.astype(float, copy=False)
     if arr.size and not np.all(np.isfinite(arr)):
         bad = np.argwhere(~np.isfinite(arr))[0]
         idx = ", ".join(str(int(i)) for i in bad)
@@ -123,6 +134,31 @@ MEMORY_BUDGET = 1 << 30
 TIME_BUDGET = 120.0
 
 
+#: Cost rates for the estimates, measured on the project's 2-core machine while other jobs ran
+#: (so on the slow side): evaluating and accumulating one (sample, kernel) entry of a basis
+#: (LWR fit, forcing term), one (sample, column^2) entry of a Gram matrix, and the symmetric
+#: eigendecomposition of a 1000 x 1000 Gram matrix (scales with M^3).
+SECONDS_PER_BASIS_ENTRY = 5e-8
+SECONDS_PER_GRAM_ENTRY = 2e-10
+SECONDS_PER_EIGH_1000 = 1.0
+#: No fit of more kernels can meet the time budget: it needs at least N + 2 samples, and each
+#: (sample, kernel) pair costs SECONDS_PER_BASIS_ENTRY.
+MAX_KERNELS = int(np.sqrt(TIME_BUDGET / SECONDS_PER_BASIS_ENTRY))
+
+
+def fit_cost(n_samples: int, n_kernels: int, n_dims: int, n_params: int | None) -> tuple[float, float]:
+    """Estimated ``(bytes, seconds)`` of a fit; ``n_params`` is the global fit's column count (else LWR)."""
+    chunk = 3 * 8.0 * (1 << 22)
+    data = 8.0 * n_samples * (4 + 4 * n_dims)  # phase, targets, moment columns
+    seconds = SECONDS_PER_BASIS_ENTRY * n_samples * n_kernels
+    n_bytes = data + chunk
+    if n_params is not None:
+        m = float(n_params)
+        n_bytes += 6 * 8.0 * m * m  # Gram, its equilibrated copy, eigenvectors, LAPACK workspace
+        seconds = 2 * seconds + SECONDS_PER_GRAM_ENTRY * n_samples * m * m + SECONDS_PER_EIGH_1000 * (m / 1000.0) ** 3
+    return n_bytes, seconds
+
+
 def check_budget(n_bytes: float, what: str, remedy: str, seconds: float | None = None) -> None:
     """Raise :class:`DMPError` if ``what`` would need more than the memory or time budget."""
     if n_bytes > MEMORY_BUDGET:
@@ -134,3 +170,29 @@ def check_budget(n_bytes: float, what: str, remedy: str, seconds: float | None =
         raise DMPError(
             f"{what} would take about {seconds:.0f} s, above the {TIME_BUDGET:.0f} s budget; use {remedy}"
         )
+
+
+def keyword_checked(fn):
+    """Turn a call that does not match ``fn``'s signature (an unknown keyword, too many arguments)
+    into a :class:`DMPError` naming what ``fn`` accepts. Costs nothing on a valid call."""
+    sig = inspect.signature(fn)
+    first = next(iter(sig.parameters), None)
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        try:
+            return fn(*args, **kwargs)
+        except TypeError:
+            try:
+                sig.bind(*args, **kwargs)
+            except TypeError as exc:
+                params = [p for p in sig.parameters.values() if p.name not in ("self", "cls") and p.kind is not p.VAR_KEYWORD]
+                accepted = ", ".join(p.name for p in params) or "no arguments"
+                name = fn.__name__
+                if first in ("self", "cls") and args:
+                    owner = args[0] if isinstance(args[0], type) else type(args[0])
+                    name = f"{owner.__name__}.{name}"
+                raise DMPError(f"{name}(): {exc}; it accepts: {accepted}") from None
+            raise
+
+    return wrapper

@@ -10,6 +10,13 @@ import numpy as np
 
 #: Rows of a ``(P, N)`` basis evaluated at once; bounds temporaries for long demonstrations.
 CHUNK_ROWS = 1 << 15
+#: Entries of one chunk (rows x columns): 4 Mi doubles, 32 MiB, whatever the number of kernels.
+CHUNK_ENTRIES = 1 << 22
+
+
+def chunk_rows(n_cols: int) -> int:
+    """Rows per chunk of a ``(P, n_cols)`` matrix: ``CHUNK_ROWS``, fewer for wide ones (<= 32 MiB)."""
+    return max(16, min(CHUNK_ROWS, CHUNK_ENTRIES // max(1, int(n_cols))))
 
 
 def place_kernels(n_kernels: int, alpha_x: float, width: float) -> tuple[np.ndarray, np.ndarray]:

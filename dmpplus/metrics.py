@@ -8,6 +8,7 @@ from . import _validation as v
 from .errors import DMPError
 
 
+@v.keyword_checked
 def mse(y_true, y_pred) -> float:
     """Eq. (10): mean squared position error over samples (and averaged over dimensions)."""
     a = v.finite_array(y_true, "y_true")
@@ -19,6 +20,7 @@ def mse(y_true, y_pred) -> float:
     return float(np.mean((a - b) ** 2))
 
 
+@v.keyword_checked
 def resample_uniform(t, y, n_samples: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Linearly resample a demonstration on a non-uniform grid onto a uniform grid of the same span."""
     t = v.time_vector(t, min_samples=2)

@@ -15,7 +15,7 @@ from . import _validation as v
 from .dynamics import euler_step, euler_step_limit, forcing_targets, hermite, integrate, phase, sample_nodes
 from .dynamics import max_step as accepted_step
 from .errors import DMPError
-from .kernels import CHUNK_ROWS, gaussian_basis, place_kernels, truncated_basis, truncation_radius
+from .kernels import chunk_rows, gaussian_basis, place_kernels, truncated_basis, truncation_radius
 from .regression import global_least_squares, lwr_with_bias, lwr_without_bias
 
 FIT_MODES = ("lwr", "global")
@@ -29,6 +29,8 @@ class _MovementPrimitive:
     #: Default width constant S of eq. (11), chosen by measurement (see README, "Choice of S").
     default_width: ClassVar[float] = 1.0
     _has_bias: ClassVar[bool] = False
+    #: Constructor options a subclass adds (named in the message for an unknown option).
+    _own_options: ClassVar[tuple[str, ...]] = ()
 
     def __init__(
         self,
@@ -40,8 +42,20 @@ class _MovementPrimitive:
         alpha_z: float = 25.0,
         beta_z: float | None = None,
         alpha_x: float | None = None,
+        **unknown,
     ) -> None:
+        if unknown:
+            accepted = ["n_kernels", "width", "fit", "ridge", "alpha_z", "beta_z", "alpha_x", *self._own_options]
+            raise DMPError(
+                f"{type(self).__name__}() got unknown option(s) {', '.join(sorted(unknown))}; it accepts {', '.join(accepted)}"
+            )
         self._n_kernels_config = v.kernel_count(n_kernels)
+        if self._n_kernels_config > v.MAX_KERNELS:
+            raise DMPError(
+                f"n_kernels = {self._n_kernels_config} is more than any fit can support within the "
+                f"{v.TIME_BUDGET:.0f} s budget (a fit needs at least N + 2 samples and costs about "
+                f"{v.SECONDS_PER_BASIS_ENTRY:g} s per sample and kernel); use n_kernels <= {v.MAX_KERNELS}"
+            )
         self.width = v.positive_float(self.default_width if width is None else width, "width (S of eq. 11)")
         if fit not in FIT_MODES:
             raise DMPError(f"fit must be one of {FIT_MODES}; got {fit!r}")
@@ -140,6 +154,7 @@ class _MovementPrimitive:
             return np.zeros(0, dtype=np.int64)
         return np.asarray(self._state["updated_kernels"], dtype=np.int64).copy()
 
+    @v.keyword_checked
     def partial_fit(self, t_chunk, y_chunk, *, duration=None, goal=None, forgetting: float = 1.0):
         """Online learning from a demonstration that arrives in chunks (recursive least squares).
 
@@ -183,6 +198,7 @@ class _MovementPrimitive:
         raise NotImplementedError
 
     # ------------------------------------------------------------------ learning
+    @v.keyword_checked
     def fit(self, t, y):
         """Learn from a demonstration: ``t`` ``(P,)`` seconds on a uniform grid, ``y`` ``(P,)`` or ``(P, D)``.
 
@@ -193,6 +209,7 @@ class _MovementPrimitive:
         dt = v.require_uniform(t)
         duration = float(t[-1] - t[0])
         self._check_step(dt / duration, t.shape[0], "fit")
+        self._check_size(t.shape[0], y2.shape[1])
         goal = y2[-1].copy()
         f, z0 = forcing_targets(y2, dt, duration, goal, self.alpha_z, self.beta_z)
         x = phase(np.arange(f.shape[0]) * dt, duration, self.alpha_x)
@@ -266,6 +283,24 @@ class _MovementPrimitive:
                 f"use at least {need} samples over the movement (got {n_samples}), or smaller alpha_z/beta_z"
             )
 
+    def _check_size(self, n_samples: int, n_dims: int) -> None:
+        """Refuse a fit the data cannot support, or whose memory or time would exceed the budget."""
+        n = self._n_kernels_config
+        if n > n_samples - 2:
+            raise DMPError(
+                f"n_kernels = {n} is more than the demonstration can support: {n_samples} samples give "
+                f"{n_samples - 2} forcing targets (eq. 7), fewer than one per kernel; use n_kernels <= "
+                f"{max(2, n_samples - 2)} or a longer/denser demonstration"
+            )
+        n_params = None if self.fit_mode == "lwr" else (2 * n if self._has_bias else n)
+        n_bytes, seconds = v.fit_cost(n_samples, n, n_dims, n_params)
+        v.check_budget(
+            n_bytes,
+            f"fit={self.fit_mode!r} with {n} kernels on {n_samples} samples",
+            "fewer kernels" + (", or fit='lwr' (no Gram matrix)" if n_params else "") + ", or fewer samples",
+            seconds,
+        )
+
     def _nodes(self, s, n_nodes: int, y0, z0, g, n_sub: int = 1) -> np.ndarray:
         """Euler states ``y`` at nodes ``0..n_nodes-1`` ``(n_nodes, D)`` for the given endpoints."""
         default = y0 is s["start"] and z0 is s["z0"] and g is s["goal"]
@@ -291,11 +326,13 @@ class _MovementPrimitive:
         return self._reproduction
 
     # ------------------------------------------------------------------ evaluation
+    @v.keyword_checked
     def phase(self, t) -> np.ndarray:
         """Phase ``x`` of eq. (2) at times ``t`` (seconds since the start of the movement)."""
         s = self._require_fitted("phase")
         return phase(v.finite_array(t, "t"), s["duration"], self.alpha_x)
 
+    @v.keyword_checked
     def forcing_term(self, x) -> np.ndarray:
         """The learned forcing term at phase values ``x`` ``(P,)``: ``(P, D)`` (``(P,)`` if fitted 1-D)."""
         s = self._require_fitted("forcing_term")
@@ -307,11 +344,13 @@ class _MovementPrimitive:
 
     def _forcing(self, x: np.ndarray, s: dict[str, Any]) -> np.ndarray:
         out = np.empty((x.shape[0], s["weights"].shape[1]))
-        for a in range(0, x.shape[0], CHUNK_ROWS):
-            b = min(x.shape[0], a + CHUNK_ROWS)
+        rows = chunk_rows(2 * s["centers"].shape[0])
+        for a in range(0, x.shape[0], rows):
+            b = min(x.shape[0], a + rows)
             out[a:b] = self._forcing_chunk(x[a:b], s)
         return out
 
+    @v.keyword_checked
     def forcing_targets(self, t, y) -> tuple[np.ndarray, np.ndarray]:
         """Phase and targets of eq. (7) for a demonstration, as learned by :meth:`fit`.
 
@@ -342,6 +381,7 @@ class _MovementPrimitive:
         n = int(np.ceil(h / max_step * (1.0 - 1e-12)))
         return max(1, n)
 
+    @v.keyword_checked
     def rollout(
         self, t=None, *, start=None, goal=None, duration=None, start_velocity=None, max_step=None
     ) -> np.ndarray:
@@ -365,7 +405,7 @@ class _MovementPrimitive:
         times; tested). This is movement_primitives' ``int_dt`` idea, with the default step the
         one the forcing term was learned for (eq. (7) inverts Euler on it), so the default
         reproduction is the demonstration's Euler-consistent one rather than a finer Euler
-        solution that departs from it (by 0.4 mm on the 10 s figure eight at dt / 4). A finer
+        solution that departs from it (measured: by 1.5 mm on the 10 s, 0.2 m figure eight, N = 20, at dt / 4). A finer
         ``max_step`` integrates eq. (1) more closely instead. Returns ``(P, D)``, or ``(P,)`` if
         fitted on a 1-D demonstration.
         """
@@ -398,6 +438,7 @@ class _MovementPrimitive:
         y = sample_nodes(nodes, q)
         return y[:, 0] if s["one_dim"] else y
 
+    @v.keyword_checked
     def stepper(self, *, start=None, goal=None, duration=None, start_velocity=None, max_step=None) -> "DMPStepper":
         """A closed-loop integrator on the model's own step, with a coupling term (see :class:`DMPStepper`)."""
         s = self._require_fitted("stepper")
@@ -407,6 +448,7 @@ class _MovementPrimitive:
         return DMPStepper(self, y0, z0, g, tau, self._substeps(s, tau, max_step))
 
     # ------------------------------------------------------------------ persistence
+    @v.keyword_checked
     def save(self, path) -> None:
         """Write the model to ``path`` as versioned JSON (atomic; a round trip is bit-identical)."""
         from .io import save_model
@@ -414,6 +456,7 @@ class _MovementPrimitive:
         save_model(self, path)
 
     @classmethod
+    @v.keyword_checked
     def load(cls, path):
         """Read a model written by :meth:`save`; refuses files of another kind."""
         from .io import load_model
@@ -491,6 +534,7 @@ class DMPStepper:
             f = self._drives(self._k, self._k + 1)[0]
         return euler_step(self._yk, self._zk, f, self.goal, self._a, m.alpha_z, m.beta_z, coupling)
 
+    @v.keyword_checked
     def step(self, dt: float, coupling=None) -> np.ndarray:
         dt = v.positive_float(dt, "dt")
         c = np.zeros_like(self._yk) if coupling is None else v.point(coupling, self._yk.shape[0], "coupling")
@@ -574,6 +618,7 @@ class DMPPlus(_MovementPrimitive):
     kind = "DMPPlus"
     default_width = 4.0
     _has_bias = True
+    _own_options = ("truncation", "epsilon")
 
     def __init__(self, n_kernels: int = 10, *, truncation: float = 3.0, epsilon: float = 1e-8, **kwargs) -> None:
         super().__init__(n_kernels, **kwargs)
@@ -590,6 +635,7 @@ class DMPPlus(_MovementPrimitive):
         """Learned local biases ``b_i``, ``(N, D)``."""
         return self._require_fitted("biases")["biases"].copy()
 
+    @v.keyword_checked
     def update(self, t_seg, y_seg, **options) -> "DMPPlus":
         """Algorithm 1: correct the movement by a partial demonstration, re-learning only the kernels it touches.
 
@@ -601,6 +647,7 @@ class DMPPlus(_MovementPrimitive):
 
         return update(self, t_seg, y_seg, **options)
 
+    @v.keyword_checked
     def align(self, t_seg, y_seg, *, align_tol=None) -> np.ndarray:
         """Times on the movement's clock for a segment recorded on its own clock (as ``update(clock="own")``)."""
         from .update import align_to_movement

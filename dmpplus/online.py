@@ -40,7 +40,15 @@ def _start(model, t, y2, duration, one_dim) -> dict[str, Any]:
     if t.shape[0] < 2:
         raise DMPError("the first chunk needs at least 2 samples (to know the time step)")
     dt = v.require_uniform(t, "t_chunk") if t.shape[0] > 2 else float(t[1] - t[0])
-    model._check_step(dt / duration, int(round(duration / dt)) + 1, "partial_fit")
+    steps = duration / dt
+    if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+        raise DMPError(
+            f"duration = {duration:g} s is not a whole number of time steps dt = {dt:.6g} s "
+            f"({steps:.6g} steps); the last sample of the demonstration must fall at t0 + duration"
+        )
+    model._check_step(dt / duration, int(round(steps)) + 1, "partial_fit")
+    if model._n_kernels_config > int(round(steps)) - 1:
+        _too_many(model, int(round(steps)) + 1)
     centers, widths = place_kernels(model._n_kernels_config, model.alpha_x, model.width)
     d = y2.shape[1]
     return {
@@ -59,6 +67,24 @@ def _start(model, t, y2, duration, one_dim) -> dict[str, Any]:
         "one_dim": one_dim,
         "forgetting": None,
     }
+
+
+def _too_many(model, n_samples: int):
+    raise DMPError(
+        f"n_kernels = {model._n_kernels_config} is more than the demonstration can support: "
+        f"duration / dt gives {n_samples} samples, {n_samples - 2} forcing targets (eq. 7); use fewer kernels"
+    )
+
+
+def _check_span(o, t) -> None:
+    """Refuse samples beyond the declared duration (their phase is past the movement: never learned)."""
+    end = o["t0"] + o["duration"]
+    if t[-1] > end + 1e-6 * o["dt"]:
+        raise DMPError(
+            f"t_chunk reaches t = {t[-1]:.6g} s but the movement was declared as t0 + duration = "
+            f"{o['t0']:.6g} + {o['duration']:.6g} = {end:.6g} s; samples after that would not be learned. "
+            "Give the full duration on the first call"
+        )
 
 
 def partial_fit(model, t_chunk, y_chunk, *, duration=None, goal=None, forgetting: float = 1.0):
@@ -99,6 +125,7 @@ def partial_fit(model, t_chunk, y_chunk, *, duration=None, goal=None, forgetting
                 f"t_chunk must continue the demonstration at t = {expected:.6g} s "
                 f"(or restart at t0 = {o['t0']:.6g} s for a new repetition); got t_chunk[0] = {t[0]:.6g}"
             )
+    _check_span(o, t)
     if o["forgetting"] is not None and forgetting != o["forgetting"]:
         raise DMPError(f"forgetting was {o['forgetting']} in earlier chunks; it cannot change")
     new_goal = None if goal is None else v.point(goal, y2.shape[1], "goal")

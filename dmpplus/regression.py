@@ -13,7 +13,7 @@ import numpy as np
 import scipy.linalg
 
 from .errors import DMPWarning
-from .kernels import CHUNK_ROWS
+from .kernels import chunk_rows
 
 Basis = Callable[[np.ndarray], np.ndarray]
 
@@ -21,7 +21,8 @@ Basis = Callable[[np.ndarray], np.ndarray]
 SINGULAR_RTOL = 1e-12
 
 
-def _chunks(n: int, size: int = CHUNK_ROWS):
+def _chunks(n: int, n_cols: int):
+    size = chunk_rows(n_cols)
     for s in range(0, n, size):
         yield s, min(n, s + size)
 
@@ -36,7 +37,8 @@ def lwr_moments(x: np.ndarray, f: np.ndarray, basis: Basis, sample_weights: np.n
     if sample_weights is not None:
         cols *= sample_weights[:, None]
     total = None
-    for s, e in _chunks(x.shape[0]):
+    n_cols = basis(x[:1]).shape[1] if x.shape[0] else 1  # chunks of at most CHUNK_ENTRIES entries
+    for s, e in _chunks(x.shape[0], n_cols):
         m = basis(x[s:e]).T @ cols[s:e]
         total = m if total is None else total + m
     return total
@@ -123,9 +125,11 @@ def global_least_squares(
     Rank deficiency (a kernel with no data) gets the minimum-norm solution. Returns ``(M, D)``.
     """
 
+    n_cols = design_rows(0, 1).shape[1]
+
     def gram_and_rhs(theta):
         g, rhs = None, None
-        for s, e in _chunks(n_rows):
+        for s, e in _chunks(n_rows, n_cols):
             phi = design_rows(s, e)
             res = f[s:e] if theta is None else f[s:e] - phi @ theta
             gg, rr = (phi.T @ phi if theta is None else None), phi.T @ res
@@ -140,8 +144,15 @@ def global_least_squares(
     scale = np.sqrt(np.where(diag > 1e-300 * max(float(diag.max()), 1e-300), diag, 1.0))
     g_s = g / np.outer(scale, scale)
 
+    # one symmetric eigendecomposition serves both solves: for a symmetric positive semidefinite
+    # matrix it is its SVD, so the pseudo-inverse below is what a rank-revealing least-squares
+    # solve (LAPACK gelsd, cond = 1e-15) gives, at about a third of gelsd's cost per solve
+    evals, evecs = scipy.linalg.eigh(g_s, driver="evd")
+    keep = evals > 1e-15 * max(float(evals.max()), 1e-300)
+    inv = np.where(keep, 1.0 / np.where(keep, evals, 1.0), 0.0)
+
     def solve(b):
-        return scipy.linalg.lstsq(g_s, b / scale[:, None], cond=1e-15, lapack_driver="gelsd")[0] / scale[:, None]
+        return (evecs @ (inv[:, None] * (evecs.T @ (b / scale[:, None])))) / scale[:, None]
 
     theta = solve(rhs)
     _, resid = gram_and_rhs(theta)

@@ -19,6 +19,7 @@ class KernelSelection:
     mse_by_n: dict[int, float] = field(default_factory=dict)
 
 
+@v.keyword_checked
 def select_n_kernels(t, y, phi: float, *, n_max: int = 100, n_min: int = 2, kind=None, **model_options) -> KernelSelection:
     """Eq. (10): the smallest ``N`` in ``n_min..n_max`` with reproduction MSE ``< phi``.
 
@@ -37,15 +38,25 @@ def select_n_kernels(t, y, phi: float, *, n_max: int = 100, n_min: int = 2, kind
     n_max = v.kernel_count(n_max, "n_max")
     if n_max < n_min:
         raise DMPError(f"n_max must be >= n_min; got n_min = {n_min}, n_max = {n_max}")
+    t_arr = v.time_vector(t)
+    kind(n_min, **model_options)  # unknown or bad options fail here, before any fit
+    n_support = t_arr.shape[0] - 2  # a fit needs at least one forcing target (eq. 7) per kernel
+    if n_min > n_support:
+        raise DMPError(
+            f"n_min = {n_min} is more kernels than the demonstration can support ({t_arr.shape[0]} samples, "
+            f"{n_support} forcing targets); use n_min <= {n_support}"
+        )
+    n_top = min(n_max, n_support)
     tried: dict[int, float] = {}
-    for n in range(n_min, n_max + 1):
+    for n in range(n_min, n_top + 1):
         model = kind(n, **model_options).fit(t, y)
         err = mse(y, model.rollout())
         tried[n] = err
         if err < phi:
             return KernelSelection(n, err, model, tried)
     best = min(tried, key=tried.get)
+    capped = f" (n_max = {n_max} capped at {n_top}, what {t_arr.shape[0]} samples support)" if n_top < n_max else ""
     raise DMPError(
-        f"no N in {n_min}..{n_max} reaches MSE < phi = {phi:.3g}; the best was N = {best} "
-        f"with MSE {tried[best]:.3g}. Raise n_max or phi"
+        f"no N in {n_min}..{n_top}{capped} reaches MSE < phi = {phi:.3g}; the best was N = {best} "
+        f"with MSE {tried[best]:.3g}. Raise " + ("phi or give a denser demonstration" if capped else "n_max or phi")
     )

@@ -17,6 +17,7 @@ def minimum_jerk_profile(s: np.ndarray) -> np.ndarray:
     return s**3 * (10.0 + s * (-15.0 + 6.0 * s))
 
 
+@v.keyword_checked
 def minimum_jerk(t, start=0.0, goal=1.0) -> np.ndarray:
     """Minimum-jerk movement from ``start`` to ``goal`` over ``t[0]..t[-1]`` (Flash & Hogan).
 
@@ -31,6 +32,7 @@ def minimum_jerk(t, start=0.0, goal=1.0) -> np.ndarray:
     return y0 + (g - y0) * (p if y0.ndim == 0 else p[:, None])
 
 
+@v.keyword_checked
 def figure_eight(t, width: float = 0.2, height: float = 0.1, center=(0.0, 0.0), time_law: str = "minimum_jerk") -> np.ndarray:
     """A one-stroke figure eight, ``(P, 2)``: lobes left and right, starting and ending at the centre.
 

@@ -227,6 +227,7 @@ def _position_fit(design, delta_f, position, ridge):
     return global_least_squares(rows.shape[0], rhs, lambda a, b: rows[a:b], ridge)
 
 
+@v.keyword_checked
 def update(
     model,
     t_seg,

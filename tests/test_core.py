@@ -252,7 +252,7 @@ def test_save_is_atomic_on_failure(tmp_path, grid, monkeypatch):
         raise OSError("disk full")
 
     monkeypatch.setattr(io.os, "replace", boom)
-    with pytest.raises(OSError):
+    with pytest.raises(DMPError, match="disk full"):
         m.save(p)
     assert p.read_bytes() == before
     assert [q.name for q in tmp_path.iterdir()] == ["m.json"]
