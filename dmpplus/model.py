@@ -64,10 +64,25 @@ class _MovementPrimitive:
         self.alpha_z = v.positive_float(alpha_z, "alpha_z")
         self.beta_z = v.positive_float(self.alpha_z / 4.0 if beta_z is None else beta_z, "beta_z")
         self.alpha_x = v.positive_float(self.alpha_z / 3.0 if alpha_x is None else alpha_x, "alpha_x")
+        if not np.isfinite(self.alpha_z * self.beta_z):
+            raise DMPError(f"alpha_z * beta_z = {self.alpha_z:g} * {self.beta_z:g} overflows; use smaller gains")
+        self._check_kernel_placement()
         self._state: dict[str, Any] | None = None
         self._reproduction: np.ndarray | None = None  # cached rollout on the training grid, (P, D)
         self._node_drive_cache: np.ndarray | None = None  # the drive of eq. (1) at the training nodes
         self._online: dict[str, Any] | None = None  # partial_fit's running moments
+
+    def _check_kernel_placement(self) -> None:
+        """Refuse gains whose kernels of eq. (11) cannot be represented (centres or widths under/overflow)."""
+        with np.errstate(all="ignore"):
+            c, h = place_kernels(self._n_kernels_config, self.alpha_x, self.width)
+        ok = np.all(c > 1e-300) and np.all(np.diff(c) < 0) and np.all(np.isfinite(h)) and np.all(h < 1e300)
+        if not ok:
+            raise DMPError(
+                f"alpha_x = {self.alpha_x:g} with {self._n_kernels_config} kernels places kernel centres "
+                f"down to exp(-alpha_x) = {np.exp(-self.alpha_x):.3g}, where eq. (11)'s widths "
+                f"S / (c_(i+1) - c_i)^2 overflow; use a smaller alpha_x (the default is alpha_z / 3)"
+            )
 
     # ------------------------------------------------------------------ parameters
     @property
@@ -215,6 +230,11 @@ class _MovementPrimitive:
         x = phase(np.arange(f.shape[0]) * dt, duration, self.alpha_x)
         centers, widths = place_kernels(self._n_kernels_config, self.alpha_x, self.width)
         weights, biases = self._regress(x, f, centers, widths)
+        if not (np.all(np.isfinite(weights)) and (biases is None or np.all(np.isfinite(biases)))):
+            raise DMPError(
+                "the fit produced non-finite parameters (an ill-conditioned problem: the targets of eq. (7) "
+                f"reach {np.abs(f).max():.3g}); use fewer kernels, smaller gains or a smoother demonstration"
+            )
         self._state = {
             "centers": centers,
             "widths": widths,
@@ -319,10 +339,13 @@ class _MovementPrimitive:
             s = self._state
             self._check_step(self._node_step(s), s["n_samples"], "rollout")
             f = self._node_drive(s, s["n_samples"])
-            self._reproduction = integrate(
+            y = integrate(
                 f, s["start"], s["z0"], s["goal"], s["dt"] / s["duration"], self.alpha_z, self.beta_z, s["n_samples"]
             )
-            self._reproduction.setflags(write=False)
+            if not np.all(np.isfinite(y)):
+                raise DMPError("the reproduction overflowed: the learned parameters are not usable (refit the model)")
+            y.setflags(write=False)
+            self._reproduction = y
         return self._reproduction
 
     # ------------------------------------------------------------------ evaluation
@@ -436,6 +459,11 @@ class _MovementPrimitive:
         self._check_step(self._node_step(s), s["n_samples"], "rollout")
         nodes = self._nodes(s, n_nodes, y0, z0, g, n_sub)
         y = sample_nodes(nodes, q)
+        if not np.all(np.isfinite(y)):
+            raise DMPError(
+                "the reproduction overflowed (start, goal or start_velocity too far from the demonstration's "
+                f"scale: |y| exceeds {np.abs(nodes[np.isfinite(nodes)]).max(initial=0.0):.3g}); use values of the demonstration's scale"
+            )
         return y[:, 0] if s["one_dim"] else y
 
     @v.keyword_checked
