@@ -23,6 +23,7 @@ from __future__ import annotations
 
 
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import mujoco
@@ -31,17 +32,84 @@ import pinocchio as pin
 
 from .errors import SimError
 from .kinematics import N_JOINTS
+from .plant import (
+    FILE_PEN_FRICTION,
+    NOMINAL_ARMATURE,
+    NOMINAL_DAMPING,
+    NOMINAL_FRICTIONLOSS,
+    NOMINAL_PEN_FRICTION,
+    Plant,
+)
 
 if TYPE_CHECKING:
     from .robot import DrawingRobot
 
-__all__ = ["SERVO_FEEDFORWARDS", "servo_ctrl", "pen_contact_torques", "calibrate_pen_force"]
+__all__ = [
+    "SERVO_FEEDFORWARDS",
+    "ControllerModel",
+    "servo_ctrl",
+    "pen_contact_torques",
+    "calibrate_pen_force",
+    "friction_torques",
+]
 
 SERVO_FEEDFORWARDS = ("velocity", "inverse_dynamics", "contact")
 #: feed-forward torques are computed every this many simulation steps and interpolated
 FF_STRIDE = 5
 #: sliding speed (m/s) below which the expected friction fades out (tanh)
 FRICTION_SPEED_M_S = 0.002
+#: joint speed (rad/s) below which the compensated Coulomb joint friction fades out (tanh)
+JOINT_FRICTION_SPEED_RAD_S = 0.01
+#: the nominal loop delay the controller assumes (s), the realistic preset's (sim.plant)
+NOMINAL_LOOP_DELAY_S = 0.002
+
+
+@dataclass(frozen=True)
+class ControllerModel:
+    """What the controller believes about the plant besides the model files' rigid bodies.
+
+    ``compensates_gravity``: the controller adds gravity torques from its (Pinocchio) model,
+    because the plant has no free gravity compensation. ``armature_kg_m2``, ``damping_n_m_s``,
+    ``frictionloss_n_m``: the joint terms it feeds forward (7,). ``loop_delay_s``: the delay it
+    sends its set points ahead by. ``pen_friction``: the mu of its contact feed-forward.
+    """
+
+    compensates_gravity: bool = False
+    armature_kg_m2: tuple[float, ...] = (0.0,) * 7
+    damping_n_m_s: tuple[float, ...] = (0.0,) * 7
+    frictionloss_n_m: tuple[float, ...] = (0.0,) * 7
+    loop_delay_s: float = 0.0
+    pen_friction: float = FILE_PEN_FRICTION
+
+    @classmethod
+    def for_plant(cls, plant: Plant) -> "ControllerModel":
+        """The controller an engineer would set up for ``plant``: catalogue values, not the truth.
+
+        For each effect the plant has, the controller knows its nominal value (``sim.plant``'s
+        NOMINAL_* constants, the realistic preset), never the plant's sampled one; effects the
+        plant lacks it does not compensate. The ideal plant gets the ideal (today's) controller.
+        """
+        has = lambda v: any(x != 0.0 for x in v)  # noqa: E731
+        return cls(
+            compensates_gravity=not plant.sim_gravcomp,
+            armature_kg_m2=NOMINAL_ARMATURE if has(plant.armature_kg_m2) else (0.0,) * 7,
+            damping_n_m_s=NOMINAL_DAMPING if has(plant.damping_n_m_s) else (0.0,) * 7,
+            frictionloss_n_m=NOMINAL_FRICTIONLOSS if has(plant.frictionloss_n_m) else (0.0,) * 7,
+            loop_delay_s=NOMINAL_LOOP_DELAY_S if plant.loop_delay_steps > 0 else 0.0,
+            pen_friction=NOMINAL_PEN_FRICTION if plant.pen_friction != FILE_PEN_FRICTION else FILE_PEN_FRICTION,
+        )
+
+    def to_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+
+
+def friction_torques(cm: ControllerModel, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+    """Joint torques (K, 7) the controller feeds forward for armature, viscous and Coulomb friction.
+
+    tau = I_a qdd + b qd + f_c tanh(qd / v0) (v0 = JOINT_FRICTION_SPEED_RAD_S smooths the sign).
+    """
+    return (np.asarray(cm.armature_kg_m2) * qdd + np.asarray(cm.damping_n_m_s) * qd
+            + np.asarray(cm.frictionloss_n_m) * np.tanh(qd / JOINT_FRICTION_SPEED_RAD_S))
 
 
 def _interp_rows(idx: np.ndarray, values: np.ndarray, K: int) -> np.ndarray:
@@ -58,7 +126,7 @@ def pen_contact_torques(
     table_T_base = np.linalg.inv(robot.base_T_table)
     n_up = robot.base_T_table[:3, 2]
     depth_full = robot.pen_plan.press_depth_m
-    mu = float(max(robot.model.geom_friction[robot.tip_geom, 0], robot.model.geom_friction[robot.table_geom, 0]))
+    mu = float(robot.controller_model.pen_friction)  # the controller's belief, not the plant's
     tau = np.zeros((len(q_d), N_JOINTS))
     for k, (q, qd) in enumerate(zip(q_d, qd_d)):
         pin.computeJointJacobians(mdl, dat, q)
@@ -83,16 +151,28 @@ def servo_ctrl(robot: "DrawingRobot", q_d: np.ndarray, qd_d: np.ndarray, qdd_d: 
     mode = robot.servo_feedforward
     if mode not in SERVO_FEEDFORWARDS:
         raise SimError(f"servo_feedforward must be one of {SERVO_FEEDFORWARDS}; got {mode!r}")
+    cm: ControllerModel = robot.controller_model
     ctrl = q_d + (robot.kv / robot.kp) * qd_d
-    if mode == "velocity":
+    if mode == "velocity" and not cm.compensates_gravity:
         return ctrl
     K = len(q_d)
-    idx = np.unique(np.r_[np.arange(0, K, FF_STRIDE), K - 1])
+    stride = max(1, int(round(FF_STRIDE * 0.002 / robot.dt)))  # every 10 ms
+    idx = np.unique(np.r_[np.arange(0, K, stride), K - 1])
     kin = robot.kin
-    tau = np.array([kin.inverse_dynamics(q_d[k], qd_d[k], qdd_d[k]) - kin.gravity(q_d[k]) for k in idx])
+    tau = np.zeros((len(idx), N_JOINTS))
+    if mode != "velocity":
+        tau += np.array([kin.inverse_dynamics(q_d[k], qd_d[k], qdd_d[k]) - kin.gravity(q_d[k]) for k in idx])
+        tau += friction_torques(cm, qd_d[idx], qdd_d[idx])
+    if cm.compensates_gravity:
+        tau += np.array([kin.gravity(q_d[k]) for k in idx])
     if mode == "contact":
         tau += pen_contact_torques(robot, q_d[idx], qd_d[idx], robot.pen_force_n)
-    return ctrl + _interp_rows(idx, tau, K) / robot.kp
+    ctrl = ctrl + _interp_rows(idx, tau, K) / robot.kp
+    # send the set points ahead by the delay the controller assumes
+    lead = int(round(cm.loop_delay_s / robot.dt))
+    if lead > 0:
+        ctrl = np.concatenate([ctrl[lead:], np.repeat(ctrl[-1:], lead, axis=0)])
+    return ctrl
 
 
 def calibrate_pen_force(robot: "DrawingRobot", iterations: int = 4, settle_s: float = 1.0) -> float:
@@ -118,6 +198,8 @@ def calibrate_pen_force(robot: "DrawingRobot", iterations: int = 4, settle_s: fl
         for _ in range(iterations):
             robot.reset(q)
             tau = pen_contact_torques(robot, q[None], np.zeros((1, N_JOINTS)), f)[0]
+            if robot.controller_model.compensates_gravity:
+                tau = tau + robot.kin.gravity(q)
             mujoco.mj_getState(m, d, state0, spec)
             _, sens = rollout.rollout(m, d, state0[None], np.tile(q + tau / robot.kp, (1, n, 1)))
             tail = sens[0, -n // 4 :]

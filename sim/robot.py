@@ -18,8 +18,11 @@ import numpy as np
 import pinocchio as pin
 from dm_control import mjcf
 
-from .control import SERVO_FEEDFORWARDS
+import dataclasses
+
+from .control import SERVO_FEEDFORWARDS, ControllerModel
 from .errors import SimError
+from .plant import Plant, apply_plant, resolve_plant
 from .ik import IKOptions, solve_path, solve_pose
 from .kinematics import N_JOINTS, ArmKinematics
 from .scene import ROBOT_XML, Names, SceneLayout, build_scene
@@ -100,6 +103,15 @@ class DrawingRobot:
     strict_torque:
         Raise ``TorqueLimitError`` when a torque exceeds the iiwa's limit, instead of
         reporting it in the result.
+    plant:
+        What the simulated arm really is (``sim.plant``): ``"ideal"`` (default, the model
+        files with MuJoCo's free gravity compensation), ``"realistic"``, a ``Plant`` or its
+        ``to_dict()``. ``robot.model`` is the plant's ``MjModel``; the controller and the
+        planner keep the model files' (Pinocchio) model and the nominal table. The plant's
+        control period replaces ``layout.timestep_s``.
+    controller_model:
+        The controller's beliefs about friction, armature, delay, pen friction and gravity
+        compensation (``sim.control.ControllerModel``); default ``ControllerModel.for_plant(plant)``.
     """
 
     def __init__(
@@ -113,7 +125,14 @@ class DrawingRobot:
         strict_torque: bool = False,
         ct_natural_freq_rad_s: float = 150.0,
         servo_feedforward: str = "velocity",
+        plant: "str | Plant | dict | None" = "ideal",
+        controller_model: ControllerModel | None = None,
     ) -> None:
+        self.plant: Plant = resolve_plant(plant)
+        if controller_model is not None and not isinstance(controller_model, ControllerModel):
+            raise SimError(f"controller_model must be a sim.control.ControllerModel; got {type(controller_model).__name__}")
+        #: what the controller believes beyond the model files (default: ControllerModel.for_plant)
+        self.controller_model = controller_model or ControllerModel.for_plant(self.plant)
         if control not in CONTROL_MODES:
             raise SimError(f"control must be one of {CONTROL_MODES}; got {control!r}")
         if servo_feedforward not in SERVO_FEEDFORWARDS:
@@ -131,7 +150,9 @@ class DrawingRobot:
         self.names = Names()
         self.drawing_area_half_m = DRAWING_AREA_HALF_M
 
-        self.mjcf_model = build_scene(self.layout)
+        if not self.plant.is_ideal:
+            self.layout = dataclasses.replace(self.layout, timestep_s=self.plant.control_period_s)
+        self.mjcf_model = build_scene(self.layout, actuator_delay_s=self.plant.loop_delay_s)
         self.physics = mjcf.Physics.from_mjcf_model(self.mjcf_model)
         self.model: mujoco.MjModel = self.physics.model.ptr
         self.data: mujoco.MjData = self.physics.data.ptr
@@ -175,6 +196,19 @@ class DrawingRobot:
             "ink_pos": np.arange(ink + 4, ink + 7),
         }
 
+        # the planner's beliefs are read from the nominal scene first, then the plant is applied
+        d0 = mujoco.MjData(m)
+        mujoco.mj_forward(m, d0)
+        site0 = _id(mujoco.mjtObj.mjOBJ_SITE, n.drawing_site)
+        world_T_table_belief = _T(d0.site_xpos[site0], d0.site_xmat[site0])
+        #: the pen/paper friction the controller believes (the model files')
+        self.pen_friction_belief = float(max(m.geom_friction[self.tip_geom, 0], m.geom_friction[self.table_geom, 0]))
+        apply_plant(m, self.plant, dof_ids=self.dof_adr, table_body=int(m.site_bodyid[site0]),
+                    world_T_table=world_T_table_belief, tip_geom=self.tip_geom, table_geom=self.table_geom)
+        self.dt = float(m.opt.timestep)
+        # encoder noise of recordings (teaching), a stream of its own so the ideal plant draws nothing
+        self.encoder_rng = np.random.default_rng([seed, 0x0E1C])
+
         # servo parameters as written in the MJCF, kept to switch modes back and forth
         self._servo_gain = m.actuator_gainprm.copy()
         self._servo_bias = m.actuator_biasprm.copy()
@@ -189,8 +223,7 @@ class DrawingRobot:
         mujoco.mj_forward(m, d)
         self.world_T_base = _T(d.xpos[_id(mujoco.mjtObj.mjOBJ_BODY, n.base_body)],
                                d.xmat[_id(mujoco.mjtObj.mjOBJ_BODY, n.base_body)])
-        site = _id(mujoco.mjtObj.mjOBJ_SITE, n.drawing_site)
-        self.world_T_table = _T(d.site_xpos[site], d.site_xmat[site])
+        self.world_T_table = world_T_table_belief  # the planner's table, not necessarily the plant's
         self.base_T_table = np.linalg.inv(self.world_T_base) @ self.world_T_table
         self.table_T_world = np.linalg.inv(self.world_T_table)
         link7 = _id(mujoco.mjtObj.mjOBJ_BODY, n.link7_body)
@@ -256,7 +289,10 @@ class DrawingRobot:
         m.actuator_ctrlrange[:] = self._servo_ctrlrange
         m.body_gravcomp[:] = self._gravcomp
         if control == "servo":
-            pass
+            if self.controller_model.compensates_gravity:
+                # the set point carries the gravity torque / kp: leave room beyond the joint range
+                m.actuator_ctrlrange[a, 0] -= 0.5
+                m.actuator_ctrlrange[a, 1] += 0.5
         elif control == "computed_torque":
             m.actuator_gainprm[a, :] = 0.0
             m.actuator_gainprm[a, 0] = 1.0
@@ -268,6 +304,11 @@ class DrawingRobot:
             m.actuator_gainprm[a, :] = 0.0
             m.actuator_biasprm[a, :] = 0.0
             m.actuator_biasprm[a, 2] = -self.teach_joint_damping
+            if self.controller_model.compensates_gravity:
+                # hand guiding: the controller holds the arm against gravity from its model (ctrl, N m)
+                m.actuator_gainprm[a, 0] = 1.0
+                m.actuator_ctrlrange[a, 0] = -self.kin.effort_limit
+                m.actuator_ctrlrange[a, 1] = self.kin.effort_limit
         else:
             raise SimError(f"control must be one of {CONTROL_MODES + ('compliant',)}; got {control!r}")
         self._mode = control
@@ -296,7 +337,18 @@ class DrawingRobot:
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         d.qpos[:N_JOINTS] = q
-        d.ctrl[self.actuator_ids] = q if self._mode == "servo" else 0.0
+        if self._mode == "servo":
+            d.ctrl[self.actuator_ids] = q
+        elif self.controller_model.compensates_gravity:
+            d.ctrl[self.actuator_ids] = self.kin.gravity(q)  # torque modes start holding the arm
+        else:
+            d.ctrl[self.actuator_ids] = 0.0
+        if m.nhistory:
+            # a delayed actuator starts with the command it would have held at rest
+            for j, act in enumerate(self.actuator_ids):
+                if m.actuator_history[act, 0] > 0:
+                    mujoco.mj_initCtrlHistory(m, d, int(act), None,
+                                              np.full((int(m.actuator_history[act, 0]), 1), d.ctrl[act]))
         mujoco.mj_forward(m, d)
 
     # -- viewer support -------------------------------------------------------------------

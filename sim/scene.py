@@ -89,11 +89,15 @@ class Names:
     actuators: tuple[str, ...] = tuple(f"iiwa/act{i}" for i in range(1, 8))
 
 
-def build_scene(layout: SceneLayout | None = None) -> mjcf.RootElement:
+def build_scene(layout: SceneLayout | None = None, actuator_delay_s: float = 0.0) -> mjcf.RootElement:
     """Compose the scene: floor, light, pedestal, robot with pen at the flange, table.
 
+    ``actuator_delay_s`` > 0 delays every arm actuator's control by that time (MuJoCo's
+    actuator ``delay``, a control history in the state): the loop delay of ``sim.plant``.
     Returns the PyMJCF root; compile it with ``mjcf.Physics.from_mjcf_model``.
     """
+    if not (np.isfinite(actuator_delay_s) and 0.0 <= actuator_delay_s <= 0.05):
+        raise SimError(f"actuator_delay_s must be in [0, 0.05] s; got {actuator_delay_s}")
     layout = layout or SceneLayout()
     for p in (ROBOT_XML, PEN_XML, TABLE_XML):
         if not p.is_file():
@@ -125,6 +129,11 @@ def build_scene(layout: SceneLayout | None = None) -> mjcf.RootElement:
     robot.model = "iiwa"
     pen = mjcf.from_path(str(PEN_XML))
     robot.find("site", "flange").attach(pen)
+    if actuator_delay_s > 0.0:
+        nsample = int(np.ceil(actuator_delay_s / layout.timestep_s + 1e-9)) + 2
+        for act in robot.find_all("actuator"):
+            act.delay = actuator_delay_s
+            act.nsample = nsample
     mount = arena.worldbody.add("site", name="robot_mount", pos=(0, 0, h), size=(0.01,), group=5)
     mount.attach(robot)
 

@@ -32,6 +32,7 @@ from .drawing import check_step_state
 from .errors import PathError, SimError
 from .kinematics import N_JOINTS
 from .metrics import distance_to_polyline
+from .plant import encoder_reading
 from .trajectory import check_in_area, validate_path
 
 if TYPE_CHECKING:
@@ -207,7 +208,12 @@ def teach(
         first_rec = n_settle - 1  # step after which t = 0
         if first_rec < 0:
             q_rec[0] = d.qpos[:N_JOINTS]
+        hold_gravity = robot.controller_model.compensates_gravity
+        ctrl, qpos = d.ctrl, d.qpos
+        kin = robot.kin
         for k in range(n_steps):
+            if hold_gravity:  # hand guiding: gravity from the controller's model at the measured angles
+                ctrl[:N_JOINTS] = kin.gravity(encoder_reading(qpos[:N_JOINTS], robot.plant, None))
             p = d.site_xpos[grip]
             mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, grip, vel6, 0)
             R = d.xmat[pen].reshape(3, 3)
@@ -232,6 +238,7 @@ def teach(
         robot.set_control(previous_mode)
 
     t_rec = np.arange(n_rec) / record_rate_hz
+    q_rec = encoder_reading(q_rec, robot.plant, robot.encoder_rng)  # what the encoders recorded
     y = robot.table_xy_of_q(q_rec)
     dense = intended(np.linspace(0.0, T, max(2000, 20 * len(path))))
     dist = distance_to_polyline(y, dense)
