@@ -1,0 +1,431 @@
+"""DMP+ for Cartesian poses: position by DMP+ (eqs. (1), (5)-(6)), orientation by the quaternion DMP of Ude et al.
+
+Poses are ``(P, 7)``: position ``(x, y, z)`` then a unit quaternion ``(w, x, y, z)`` (scalar first,
+movement_primitives' convention). The position is a :class:`~dmpplus.DMPPlus` of three dimensions.
+The orientation follows Ude, Nemec, Petric, Morimoto (2014), "Orientation in Cartesian space
+dynamic movement primitives", ICRA, eqs. (16)-(17), with the logarithmic-map error of eq. (19)::
+
+    tau * d(eta)/dt = alpha_z * (beta_z * 2 log(g * q̄) - eta) + f(x)
+    tau * dq/dt     = 1/2 * eta * q
+
+(``eta = tau * omega``; ``2 log`` is the rotation vector, :func:`dmpplus.quaternion.log`). The
+forcing term ``f`` is DMP+'s, three-dimensional, with the same truncated kernels and local
+biases as the position, fitted by eq. (9) (``fit="lwr"``) or jointly (``fit="global"``).
+
+Discretisation (as for positions, one scheme for learning and reproduction): explicit Euler with
+the exponential map of Ude et al.'s eq. (18), ``q[k+1] = Exp(dt/(2 tau) eta[k]) * q[k]``, here in
+rotation-vector form ``q[k+1] = exp((dt/tau) eta[k]) * q[k]`` (:func:`dmpplus.quaternion.exp`),
+and ``eta[k+1] = eta[k] + (dt/tau) (alpha_z (beta_z e[k] - eta[k]) + f[k])`` with
+``e[k] = 2 log(g * q̄[k])``. The targets use ``eta[k] = tau * 2 log(q[k+1] * q̄[k]) / dt``, the
+velocity that maps ``q[k]`` exactly onto ``q[k+1]``, so a forcing term equal to its targets
+reproduces the demonstrated orientations sample
+for sample. Demonstrated quaternions may switch sign (``q`` and ``-q``); they are made continuous
+before differencing, and every error uses the shortest rotation.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import _validation as v
+from . import quaternion as quat
+from .dynamics import phase
+from .errors import DMPError
+from .io import atomic_write_text, model_from_dict, model_to_dict
+from .kernels import truncation_radius
+from .model import DMPPlus
+
+FORMAT = "dmpplus-cartesian"
+VERSION = 1
+#: Options of :meth:`DMPPlus.update` that would change the kernel layout and are refused here.
+_LAYOUT_OPTIONS = ("phi", "max_kernels")
+
+
+def _poses(poses, n_samples: int | None, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Split ``(P, 7)`` poses into positions ``(P, 3)`` and normalised quaternions ``(P, 4)``."""
+    arr = v.finite_array(poses, name)
+    if arr.ndim != 2 or arr.shape[1] != 7:
+        raise DMPError(f"{name} must have shape (P, 7): position (x, y, z) then quaternion (w, x, y, z); got {arr.shape}")
+    if n_samples is not None and arr.shape[0] != n_samples:
+        raise DMPError(f"{name} must have one pose per time: len(t) = {n_samples} but {name} has {arr.shape[0]}")
+    return arr[:, :3].copy(), quat.normalize(arr[:, 3:], f"{name}[:, 3:]")
+
+
+def _pose(pose, name: str) -> tuple[np.ndarray, np.ndarray]:
+    arr = v.finite_array(pose, name)
+    if arr.shape != (7,):
+        raise DMPError(f"{name} must be one pose of 7 numbers (x, y, z, qw, qx, qy, qz); got shape {arr.shape}")
+    return arr[:3].copy(), quat.normalize(arr[3:], f"{name}[3:]")
+
+
+def orientation_targets(q: np.ndarray, dt: float, duration: float, goal: np.ndarray, alpha_z: float, beta_z: float):
+    """Forcing targets of the quaternion DMP (Ude et al. 2014, eq. (16) solved for f), exact for the Euler scheme.
+
+    ``q`` ``(P, 4)`` continuous unit quaternions. Returns ``(f, eta0)``: ``f`` ``(P-2, 3)`` for
+    samples ``0..P-3`` and the initial scaled angular velocity ``eta0 = tau * omega[0]``.
+    """
+    tau = duration
+    omega = quat.log(quat.multiply(q[1:], quat.conjugate(q[:-1]))) / dt  # (P-1, 3), rad/s
+    eta = tau * omega
+    err = quat.log(quat.multiply(goal[None, :], quat.conjugate(q[:-2])))  # (P-2, 3)
+    f = tau * np.diff(eta, axis=0) / dt - alpha_z * (beta_z * err - eta[:-1])
+    return f, eta[0].copy()
+
+
+def integrate_orientation(
+    f: np.ndarray, q0: np.ndarray, eta0: np.ndarray, goal: np.ndarray, steps: np.ndarray,
+    alpha_z: float, beta_z: float, attractor: np.ndarray | None = None, during: np.ndarray | None = None,
+) -> np.ndarray:
+    """Euler/exponential-map rollout of the quaternion DMP; ``steps`` ``(P-1,)`` are ``dt_k / tau``.
+
+    ``attractor`` (optional) replaces ``goal`` at the samples where ``during`` is True (a goal
+    moved by an update acts only after the movement). Returns ``(P, 4)`` unit quaternions.
+    The recursion is nonlinear in ``q``, so it runs per sample (``P`` small products of 4-vectors).
+    """
+    n = steps.shape[0] + 1
+    out = np.empty((n, 4))
+    q = q0.copy()
+    eta = eta0.copy()
+    out[0] = q
+    g_conj_free = goal
+    for k in range(n - 1):
+        a = steps[k]
+        g = attractor if (attractor is not None and during[k]) else g_conj_free
+        err = quat.log(quat.multiply(g, quat.conjugate(q)))
+        q_next = quat.multiply(quat.exp(a * eta), q)
+        eta = eta + a * (alpha_z * (beta_z * err - eta) + f[k])
+        q = q_next / np.linalg.norm(q_next)  # unit to rounding; keeps drift out over long rollouts
+        out[k + 1] = q
+    return out
+
+
+class CartesianDMPPlus:
+    """Position and orientation movement primitive with truncated kernels and local biases (DMP+).
+
+    ``CartesianDMPPlus(n_kernels, **options)`` takes the options of :class:`~dmpplus.DMPPlus`
+    (``truncation``, ``width``, ``fit``, ``ridge``, ``alpha_z``, ...) for both parts; the two share
+    the phase and the kernels. See the module docstring for the equations (Ude et al. 2014).
+    """
+
+    kind = "CartesianDMPPlus"
+
+    def __init__(self, n_kernels: int = 10, **options) -> None:
+        self.position = DMPPlus(n_kernels, **options)
+        # holds the orientation's kernels and (N, 3) weights and biases; its start/goal are unused
+        self._rot = DMPPlus(n_kernels, **options)
+        self._q: dict[str, np.ndarray] | None = None  # q_start, q_goal, optional q_attractor
+        self._repro_q: np.ndarray | None = None
+
+    # ------------------------------------------------------------------ parameters
+    def get_params(self) -> dict[str, Any]:
+        return self.position.get_params()
+
+    @property
+    def is_fitted(self) -> bool:
+        return self._q is not None
+
+    def _require_fitted(self, what: str) -> None:
+        if self._q is None:
+            raise DMPError(f"CartesianDMPPlus.{what}() needs a fitted model; call fit(t, poses) first")
+
+    @property
+    def n_kernels(self) -> int:
+        return self.position.n_kernels
+
+    @property
+    def orientation_weights(self) -> np.ndarray:
+        """Weights of the orientation forcing term, ``(N, 3)``."""
+        self._require_fitted("orientation_weights")
+        return self._rot.weights
+
+    @property
+    def orientation_biases(self) -> np.ndarray:
+        """Local biases of the orientation forcing term, ``(N, 3)``."""
+        self._require_fitted("orientation_biases")
+        return self._rot.biases
+
+    @property
+    def start(self) -> np.ndarray:
+        self._require_fitted("start")
+        return np.concatenate([self.position.start, self._q["q_start"]])
+
+    @property
+    def goal(self) -> np.ndarray:
+        self._require_fitted("goal")
+        return np.concatenate([self.position.goal, self._q["q_goal"]])
+
+    @property
+    def duration(self) -> float:
+        return self.position.duration
+
+    @property
+    def training_times(self) -> np.ndarray:
+        return self.position.training_times
+
+    @property
+    def updated_kernels(self) -> np.ndarray:
+        """Kernels re-learned by the :meth:`update` that made this model (both parts)."""
+        return self.position.updated_kernels
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={val!r}" for k, val in self.get_params().items())
+        return f"CartesianDMPPlus({args})" + ("" if self.is_fitted else " [not fitted]")
+
+    def copy(self) -> "CartesianDMPPlus":
+        new = CartesianDMPPlus(**self.get_params())
+        new.position = self.position.copy()
+        new._rot = self._rot.copy()
+        new._q = None if self._q is None else {k: val.copy() for k, val in self._q.items()}
+        new._repro_q = self._repro_q
+        return new
+
+    # ------------------------------------------------------------------ learning
+    def fit(self, t, poses) -> "CartesianDMPPlus":
+        """Learn from poses ``(P, 7)`` on a uniform grid ``t`` ``(P,)``; sign flips of the quaternions are removed."""
+        t = v.time_vector(t)
+        pos, q = _poses(poses, t.shape[0], "poses")
+        dt = v.require_uniform(t)
+        q = quat.make_continuous(q)
+        self.position.fit(t, pos)
+        rot = self._rot
+        duration = float(t[-1] - t[0])
+        f, eta0 = orientation_targets(q, dt, duration, q[-1], rot.alpha_z, rot.beta_z)
+        x = phase(np.arange(f.shape[0]) * dt, duration, rot.alpha_x)
+        ps = self.position._state
+        weights, biases = rot._regress(x, f, ps["centers"], ps["widths"])
+        rot._state = {
+            "centers": ps["centers"].copy(), "widths": ps["widths"].copy(), "weights": weights, "biases": biases,
+            "start": np.zeros(3), "goal": np.zeros(3), "z0": eta0, "t0": float(t[0]), "dt": float(dt),
+            "duration": duration, "n_samples": int(t.shape[0]), "one_dim": False,
+        }
+        rot._after_fit()
+        self._q = {"q_start": q[0].copy(), "q_goal": q[-1].copy()}
+        self._repro_q = None
+        return self
+
+    # ------------------------------------------------------------------ reproduction
+    def _orientation(self, t, tau, q0, g, eta0, moved_goal: bool) -> np.ndarray:
+        rot = self._rot
+        s = rot._state
+        x = phase(t - t[0], tau, rot.alpha_x)
+        f = rot._forcing(x, s)
+        attractor = self._q.get("q_attractor") if not moved_goal else None
+        during = x >= rot.phase_end * (1.0 - 1e-9)
+        return integrate_orientation(f, q0, eta0, g, np.diff(t) / tau, rot.alpha_z, rot.beta_z, attractor, during)
+
+    def rollout(self, t=None, *, start=None, goal=None, duration=None) -> np.ndarray:
+        """Reproduce poses ``(P, 7)`` with unit quaternions.
+
+        ``t`` (default: the training grid) and ``duration`` as :meth:`DMPPlus.rollout`; ``start`` and
+        ``goal`` are poses ``(7,)`` replacing the demonstration's (the quaternions are normalised).
+        """
+        self._require_fitted("rollout")
+        s = self._rot._state
+        pos_start = pos_goal = None
+        q0, g = self._q["q_start"], self._q["q_goal"]
+        if start is not None:
+            pos_start, q0 = _pose(start, "start")
+        if goal is not None:
+            pos_goal, g = _pose(goal, "goal")
+        default = t is None and duration is None and start is None and goal is None
+        if t is None:
+            t = self.training_times
+            if duration is None:
+                duration = s["duration"]
+        t = v.time_vector(t, min_samples=2)
+        tau = float(t[-1] - t[0]) if duration is None else v.positive_float(duration, "duration")
+        pos = self.position.rollout(t, start=pos_start, goal=pos_goal, duration=tau)
+        if default and self._repro_q is not None:
+            q = self._repro_q
+        else:
+            q = self._orientation(t, tau, q0, g, s["z0"] * 1.0, moved_goal=goal is not None)
+            if default:
+                self._repro_q = q
+        return np.hstack([pos, q])
+
+    # ------------------------------------------------------------------ Algorithm 1
+    def update(self, t_seg, poses_seg, *, clock: str = "movement", blend: float = 0.02, ridge: float = 0.0,
+               **position_options) -> "CartesianDMPPlus":
+        """Algorithm 1 on poses: re-learn only the kernels whose windows meet the segment (both parts).
+
+        The position is updated by :meth:`DMPPlus.update` (options ``method``, ``align_tol`` pass
+        through; ``phi``/``max_kernels`` are refused, since both parts share one kernel layout). The
+        orientation segment is spliced into the current reproduction (slerp onto the grid, joins
+        blended over ``blend`` of the segment with the quintic smoothstep, as for positions), and the
+        touched kernels' orientation weights and biases are fitted jointly to its targets with the
+        other kernels fixed. A segment reaching the end moves the goal orientation; the old one stays
+        the attractor while the movement runs. Returns a new model; every other kernel's parameters
+        are bit-identical.
+        """
+        from .update import _relearn, align_to_movement
+
+        self._require_fitted("update")
+        for k in _LAYOUT_OPTIONS:
+            if position_options.get(k) is not None:
+                raise DMPError(f"CartesianDMPPlus.update does not take {k}= (both parts share one kernel layout)")
+        t_seg = v.time_vector(t_seg, "t_seg", min_samples=2)
+        pos_seg, q_seg = _poses(poses_seg, t_seg.shape[0], "poses_seg")
+        q_seg = quat.make_continuous(q_seg)
+        if clock == "own":
+            t_seg = self.position.align(t_seg, pos_seg, align_tol=position_options.get("align_tol"))
+        elif clock != "movement":
+            raise DMPError(f"clock must be 'movement' or 'own'; got {clock!r}")
+        new_pos = self.position.update(t_seg, pos_seg, clock="movement", blend=blend, ridge=ridge,
+                                       **{k: val for k, val in position_options.items() if k != "align_tol"})
+
+        rot = self._rot
+        s = rot._state
+        n, dt, tau = s["n_samples"], s["dt"], s["duration"]
+        grid = self.training_times
+        k_l = max(0, int(np.ceil((t_seg[0] - grid[0]) / dt - 1e-6)))
+        k_m = min(n - 1, int(np.floor((t_seg[-1] - grid[0]) / dt + 1e-6)))
+        at_start, at_end = k_l == 0, k_m == n - 1
+        repro = self.rollout()[:, 3:]
+        z = repro.copy()
+        z[k_l : k_m + 1] = self._splice(repro[k_l : k_m + 1], grid[k_l : k_m + 1], t_seg, q_seg, blend, at_start, at_end)
+        z = quat.make_continuous(z)
+
+        x_grid = phase(np.arange(n) * dt, tau, rot.alpha_x)
+        centers, widths = s["centers"], s["widths"]
+        theta = truncation_radius(widths, rot.truncation)
+        touched = new_pos.updated_kernels
+        i_min, i_max = int(touched[0]), int(touched[-1])
+        x_max, x_min = centers[i_min] + theta[i_min], centers[i_max] - theta[i_max]
+        lo = max(0, int(np.searchsorted(-x_grid, -x_max, side="left")))
+        hi = min(n - 3, int(np.searchsorted(-x_grid, -x_min, side="right")) - 1)
+        attractor = self._q.get("q_attractor", self._q["q_goal"])
+        f, _ = orientation_targets(z[lo : hi + 3], dt, tau, attractor, rot.alpha_z, rot.beta_z)
+        weights, biases = s["weights"].copy(), s["biases"].copy()
+        _relearn(rot, s, centers, widths, weights, biases, i_min, i_max, x_grid[lo : hi + 1], f, "lsq", ridge)
+
+        new = CartesianDMPPlus(**self.get_params())
+        new.position = new_pos
+        new._rot = DMPPlus(**rot.get_params())
+        state = {k: (val.copy() if isinstance(val, np.ndarray) else val) for k, val in s.items()}
+        state.update(weights=weights, biases=biases, updated_kernels=touched.copy())
+        q_new = {k: val.copy() for k, val in self._q.items()}
+        if at_start:
+            q_new["q_start"] = z[0].copy()
+            state["z0"] = tau * quat.log(quat.multiply(z[1], quat.conjugate(z[0]))) / dt
+        if at_end:
+            q_new["q_attractor"] = attractor.copy()
+            q_new["q_goal"] = z[-1].copy()
+        new._rot._state = state
+        new._q = q_new
+        return new
+
+    @staticmethod
+    def _splice(old, tt, t_seg, q_seg, blend, at_start, at_end):
+        """The segment's orientations on the grid times ``tt``, slerp-blended into ``old`` at interior joins."""
+        from .trajectories import minimum_jerk_profile
+
+        idx = np.clip(np.searchsorted(t_seg, tt, side="right") - 1, 0, t_seg.shape[0] - 2)
+        frac = np.clip((tt - t_seg[idx]) / (t_seg[idx + 1] - t_seg[idx]), 0.0, 1.0)
+        seg = quat.slerp(q_seg[idx], q_seg[idx + 1], frac)
+        m = seg.shape[0]
+        w = np.ones(m)
+        nb = int(round(blend * (m - 1)))
+        if nb >= 1:
+            ramp = minimum_jerk_profile(np.arange(1, nb + 1) / (nb + 1))
+            if not at_start:
+                w[:nb] = ramp
+            if not at_end:
+                w[m - nb :] = ramp[::-1]
+        return quat.slerp(old, seg, w)
+
+    # ------------------------------------------------------------------ persistence
+    def to_dict(self) -> dict[str, Any]:
+        self._require_fitted("save")
+        return {
+            "format": FORMAT,
+            "version": VERSION,
+            "position": model_to_dict(self.position),
+            "orientation": model_to_dict(self._rot),
+            "quaternions": {k: val.tolist() for k, val in self._q.items()},
+        }
+
+    def save(self, path) -> None:
+        """Versioned JSON, written atomically; a round trip is bit-identical."""
+        atomic_write_text(path, json.dumps(self.to_dict(), allow_nan=False))
+
+    @classmethod
+    def load(cls, path) -> "CartesianDMPPlus":
+        path = Path(path)
+        if not path.is_file():
+            raise DMPError(f"no model file at {path}")
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (UnicodeDecodeError, ValueError) as exc:
+            raise DMPError(f"{path} is not a readable CartesianDMPPlus file (invalid JSON: {exc})") from None
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            raise DMPError(f"{path} is not a CartesianDMPPlus file (expected format {FORMAT!r})")
+        if data.get("version") != VERSION:
+            raise DMPError(f"{path} has CartesianDMPPlus format version {data.get('version')!r}; this dmpplus reads {VERSION}")
+        try:
+            position = model_from_dict(data["position"], f"{path} (position)", DMPPlus)
+            rot = model_from_dict(data["orientation"], f"{path} (orientation)", DMPPlus)
+            qs = {k: np.asarray(val, dtype=float) for k, val in data["quaternions"].items()}
+        except (KeyError, TypeError, AttributeError) as exc:
+            raise DMPError(f"{path} is a corrupted CartesianDMPPlus file: {type(exc).__name__}: {exc}") from None
+        if set(qs) - {"q_start", "q_goal", "q_attractor"} or not {"q_start", "q_goal"} <= set(qs):
+            raise DMPError(f"{path} is a corrupted CartesianDMPPlus file: quaternion keys {sorted(qs)}")
+        for k, q in qs.items():
+            if q.shape != (4,) or not np.all(np.isfinite(q)) or abs(np.linalg.norm(q) - 1.0) > 1e-9:
+                raise DMPError(f"{path} is a corrupted CartesianDMPPlus file: {k} is not a unit quaternion")
+        if rot.weights.shape[1] != 3 or position.weights.shape[1] != 3 or rot.n_kernels != position.n_kernels:
+            raise DMPError(f"{path} is a corrupted CartesianDMPPlus file: parts of different shapes")
+        model = cls(**position.get_params())
+        model.position, model._rot, model._q = position, rot, qs
+        return model
+
+
+@dataclass(frozen=True)
+class CartesianSelection:
+    """Result of :func:`select_n_kernels_cartesian`."""
+
+    n_kernels: int
+    position_mse: float
+    orientation_mse_rad2: float
+    model: CartesianDMPPlus
+    tried: dict[int, tuple[float, float]] = field(default_factory=dict)
+
+
+def orientation_mse(q_ref: np.ndarray, q: np.ndarray) -> float:
+    """Mean squared rotation angle (rad^2) between two ``(P, 4)`` orientation streams."""
+    return float(np.mean(quat.angle_between(q_ref, q) ** 2))
+
+
+def select_n_kernels_cartesian(t, poses, phi: float, phi_rad2: float, *, n_max: int = 100, n_min: int = 2,
+                               **options) -> CartesianSelection:
+    """Eq. (10) for poses: the smallest N whose position MSE < ``phi`` and orientation MSE < ``phi_rad2``.
+
+    The position MSE is :func:`dmpplus.mse` (squared units averaged over x, y, z); the orientation
+    MSE is the mean squared rotation angle between demonstration and reproduction.
+    """
+    phi = v.positive_float(phi, "phi")
+    phi_rad2 = v.positive_float(phi_rad2, "phi_rad2")
+    n_min = v.kernel_count(n_min, "n_min")
+    n_max = v.kernel_count(n_max, "n_max")
+    if n_max < n_min:
+        raise DMPError(f"n_max must be >= n_min; got n_min = {n_min}, n_max = {n_max}")
+    from .metrics import mse
+
+    t = v.time_vector(t)
+    pos, q = _poses(poses, t.shape[0], "poses")
+    tried: dict[int, tuple[float, float]] = {}
+    for n in range(n_min, n_max + 1):
+        model = CartesianDMPPlus(n, **options).fit(t, poses)
+        y = model.rollout()
+        e_pos, e_rot = mse(pos, y[:, :3]), orientation_mse(q, y[:, 3:])
+        tried[n] = (e_pos, e_rot)
+        if e_pos < phi and e_rot < phi_rad2:
+            return CartesianSelection(n, e_pos, e_rot, model, tried)
+    raise DMPError(
+        f"no N in {n_min}..{n_max} reaches position MSE < {phi:.3g} and orientation MSE < {phi_rad2:.3g} rad^2; "
+        f"at N = {n_max}: {tried[n_max][0]:.3g}, {tried[n_max][1]:.3g}. Raise n_max, phi or phi_rad2"
+    )

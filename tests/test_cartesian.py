@@ -1,0 +1,157 @@
+"""CartesianDMPPlus: position DMP+ plus the quaternion DMP of Ude et al. (2014)."""
+
+import numpy as np
+import pytest
+
+from dmpplus import DMPError, quaternion as quat
+from dmpplus.cartesian import CartesianDMPPlus, select_n_kernels_cartesian
+from dmpplus.trajectories import minimum_jerk_profile
+
+
+def demo(n=501):
+    """A pose trajectory with a 90 degree rotation about z (and a wobble about x and y), at rest at both ends."""
+    t = np.linspace(0.0, 1.0, n)
+    s = minimum_jerk_profile(t)
+    pos = np.column_stack([0.3 * s, 0.1 * np.sin(np.pi * t) ** 2, 0.2 + 0.05 * s])
+    bump = np.sin(np.pi * t) ** 2
+    rv = np.column_stack([0.3 * bump, 0.2 * bump * np.sin(2 * np.pi * t), np.pi / 2 * s])
+    return t, np.hstack([pos, quat.exp(rv)])
+
+
+def rot_rms(q_ref, q):
+    return float(np.sqrt(np.mean(quat.angle_between(q_ref, q) ** 2)))
+
+
+def test_quaternion_log_exp_round_trip():
+    r = np.random.default_rng(0).normal(size=(50, 3))
+    r *= (np.linspace(1e-9, 3.1, 50) / np.linalg.norm(r, axis=1))[:, None]
+    assert np.max(np.abs(quat.log(quat.exp(r)) - r)) < 1e-12
+    assert np.allclose(quat.log(-quat.exp(r)), r, atol=1e-12)  # q and -q are the same rotation
+
+
+def test_reproduces_poses_with_unit_quaternions():
+    t, poses = demo()
+    model = CartesianDMPPlus(30).fit(t, poses)
+    y = model.rollout()
+    assert y.shape == poses.shape
+    assert np.max(np.abs(np.linalg.norm(y[:, 3:], axis=1) - 1.0)) < 1e-12
+    assert rot_rms(poses[:, 3:], y[:, 3:]) < 1e-4
+    assert np.sqrt(np.mean((y[:, :3] - poses[:, :3]) ** 2)) < 1e-5
+
+
+def test_error_falls_with_kernels_and_global_fit_is_tighter():
+    t, poses = demo()
+    errs = [rot_rms(poses[:, 3:], CartesianDMPPlus(n).fit(t, poses).rollout()[:, 3:]) for n in (10, 20, 30)]
+    assert errs[0] > errs[1] > errs[2]
+    glob = rot_rms(poses[:, 3:], CartesianDMPPlus(10, fit="global").fit(t, poses).rollout()[:, 3:])
+    assert glob < errs[0]
+
+
+def test_sign_flips_in_the_demonstration_do_not_matter():
+    t, poses = demo()
+    flipped = poses.copy()
+    flipped[::7, 3:] *= -1.0
+    a = CartesianDMPPlus(20).fit(t, poses).rollout()
+    b = CartesianDMPPlus(20).fit(t, flipped).rollout()
+    assert np.max(quat.angle_between(a[:, 3:], b[:, 3:])) < 1e-12
+
+
+def test_new_goal_orientation_is_reached():
+    t, poses = demo()
+    model = CartesianDMPPlus(20).fit(t, poses)
+    goal = poses[-1].copy()
+    goal[:3] += [0.05, -0.02, 0.01]
+    goal[3:] = quat.exp(np.array([0.5, 0.2, 1.0]))
+    y = model.rollout(goal=goal)
+    assert quat.angle_between(y[-1, 3:], goal[3:]) < 1e-3
+    assert np.linalg.norm(y[-1, :3] - goal[:3]) < 1e-3
+    longer = model.rollout(np.linspace(0.0, 1.5, 751), duration=1.0, goal=goal)
+    assert quat.angle_between(longer[-1, 3:], goal[3:]) < 5e-5
+
+
+def test_temporal_scaling_keeps_the_path():
+    t, poses = demo()
+    model = CartesianDMPPlus(30).fit(t, poses)
+    slow = model.rollout(np.linspace(0.0, 2.0, 1001))
+    assert rot_rms(poses[:, 3:], slow[::2, 3:]) < 2e-3
+
+
+def test_update_changes_only_touched_kernels():
+    t, poses = demo()
+    model = CartesianDMPPlus(20).fit(t, poses)
+    k = slice(200, 301)
+    seg = poses[k].copy()
+    bump = np.sin(np.linspace(0, np.pi, seg.shape[0])) ** 2
+    seg[:, 3:] = quat.multiply(quat.exp(np.column_stack([0.15 * bump, 0 * bump, 0 * bump])), seg[:, 3:])
+    seg[:, 0] += 0.01 * bump
+    new = model.update(t[k], seg)
+    touched = new.updated_kernels
+    assert 0 < touched.size < model.n_kernels
+    others = np.setdiff1d(np.arange(model.n_kernels), touched)
+    for a, b in ((model.orientation_weights, new.orientation_weights), (model.orientation_biases, new.orientation_biases),
+                 (model.position.weights, new.position.weights), (model.position.biases, new.position.biases)):
+        assert np.array_equal(a[others], b[others])
+        assert not np.array_equal(a[touched], b[touched])
+    y = new.rollout()
+    before = rot_rms(model.rollout()[k, 3:], seg[:, 3:])
+    after = rot_rms(y[k, 3:], seg[:, 3:])
+    assert after < 0.2 * before
+    # before the first touched kernel's window opens, the movement is undisturbed
+    i = touched[0]
+    x_open = model.position.centers[i] + model.position.theta[i]
+    k_open = int(np.searchsorted(-model.position.phase(t - t[0]), -x_open))
+    assert k_open > 50
+    assert rot_rms(y[:k_open, 3:], model.rollout()[:k_open, 3:]) < 1e-12
+
+
+def test_update_at_the_end_moves_the_goal_orientation():
+    t, poses = demo()
+    model = CartesianDMPPlus(20).fit(t, poses)
+    seg = poses[400:].copy()
+    ramp = minimum_jerk_profile(np.linspace(0, 1, seg.shape[0]))
+    seg[:, 3:] = quat.multiply(quat.exp(np.column_stack([0.2 * ramp, 0 * ramp, 0 * ramp])), seg[:, 3:])
+    new = model.update(t[400:], seg)
+    y = new.rollout()
+    assert quat.angle_between(new.goal[3:], seg[-1, 3:]) < 1e-12
+    assert quat.angle_between(y[-1, 3:], seg[-1, 3:]) < 5e-3
+    assert rot_rms(y[:300, 3:], model.rollout()[:300, 3:]) < 1e-9
+
+
+def test_save_load_round_trip_is_bit_identical(tmp_path):
+    t, poses = demo()
+    model = CartesianDMPPlus(12, fit="global").fit(t, poses)
+    path = tmp_path / "pose.json"
+    model.save(path)
+    back = CartesianDMPPlus.load(path)
+    assert np.array_equal(model.rollout(), back.rollout())
+    path.write_text(path.read_text().replace('"q_goal": [', '"q_goal": [9, '))
+    with pytest.raises(DMPError, match="corrupted"):
+        CartesianDMPPlus.load(path)
+
+
+def test_select_n_kernels_cartesian():
+    t, poses = demo()
+    sel = select_n_kernels_cartesian(t, poses, phi=1e-8, phi_rad2=1e-6, n_max=40)
+    assert sel.position_mse < 1e-8 and sel.orientation_mse_rad2 < 1e-6
+    smaller = sel.tried[sel.n_kernels - 1]
+    assert smaller[0] >= 1e-8 or smaller[1] >= 1e-6
+
+
+@pytest.mark.parametrize(
+    "poses, match",
+    [(np.zeros((5, 7)), "non-zero quaternions"), (np.ones((5, 6)), r"shape \(P, 7\)"), (np.ones((4, 7)), "one pose per time")],
+)
+def test_bad_input_is_refused(poses, match):
+    with pytest.raises(DMPError, match=match):
+        CartesianDMPPlus(5).fit(np.linspace(0, 1, 5), poses)
+
+
+def test_bad_goal_and_unfitted_use_are_refused():
+    with pytest.raises(DMPError, match="fitted"):
+        CartesianDMPPlus(5).rollout()
+    t, poses = demo(101)
+    model = CartesianDMPPlus(5).fit(t, poses)
+    with pytest.raises(DMPError, match="7 numbers"):
+        model.rollout(goal=[1.0, 0.0, 0.0, 1.0])
+    with pytest.raises(DMPError, match="kernel layout"):
+        model.update(t[10:30], poses[10:30], phi=1e-3)
