@@ -26,6 +26,7 @@ before differencing, and every error uses the shortest rotation.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -89,18 +90,46 @@ def integrate_orientation(
     """
     n = steps.shape[0] + 1
     out = np.empty((n, 4))
-    q = q0.copy()
-    eta = eta0.copy()
-    out[0] = q
-    g_conj_free = goal
+    out[0] = q0
+    # scalar arithmetic: the recursion is sequential, and 4-vector numpy calls cost more than the maths
+    qw, qx, qy, qz = (float(c) for c in q0)
+    ex, ey, ez = (float(c) for c in eta0)
+    goals = (tuple(float(c) for c in goal), None if attractor is None else tuple(float(c) for c in attractor))
+    fs = np.asarray(f, dtype=float).tolist()
+    st = np.asarray(steps, dtype=float).tolist()
+    dur = [False] * (n - 1) if during is None else np.asarray(during, dtype=bool).tolist()
+    sqrt, atan2, sin, cos = math.sqrt, math.atan2, math.sin, math.cos
     for k in range(n - 1):
-        a = steps[k]
-        g = attractor if (attractor is not None and during[k]) else g_conj_free
-        err = quat.log(quat.multiply(g, quat.conjugate(q)))
-        q_next = quat.multiply(quat.exp(a * eta), q)
-        eta = eta + a * (alpha_z * (beta_z * err - eta) + f[k])
-        q = q_next / np.linalg.norm(q_next)  # unit to rounding; keeps drift out over long rollouts
-        out[k + 1] = q
+        a = st[k]
+        gw, gx, gy, gz = goals[1] if (goals[1] is not None and dur[k]) else goals[0]
+        # e = 2 log(g * conj(q)), the shortest rotation
+        rw = gw * qw + gx * qx + gy * qy + gz * qz
+        rx = -gw * qx + gx * qw - gy * qz + gz * qy
+        ry = -gw * qy + gx * qz + gy * qw - gz * qx
+        rz = -gw * qz - gx * qy + gy * qx + gz * qw
+        if rw < 0.0:
+            rw, rx, ry, rz = -rw, -rx, -ry, -rz
+        sn = sqrt(rx * rx + ry * ry + rz * rz)
+        fac = 2.0 * atan2(sn, rw) / sn if sn > 0.0 else 2.0
+        erx, ery, erz = fac * rx, fac * ry, fac * rz
+        # q <- exp(a eta) * q
+        vx, vy, vz = a * ex, a * ey, a * ez
+        ang = sqrt(vx * vx + vy * vy + vz * vz)
+        kk = sin(0.5 * ang) / ang if ang > 1e-6 else 0.5 - ang * ang / 48.0
+        pw, px, py, pz = cos(0.5 * ang), kk * vx, kk * vy, kk * vz
+        nw = pw * qw - px * qx - py * qy - pz * qz
+        nx = pw * qx + px * qw + py * qz - pz * qy
+        ny = pw * qy - px * qz + py * qw + pz * qx
+        nz = pw * qz + px * qy - py * qx + pz * qw
+        norm = sqrt(nw * nw + nx * nx + ny * ny + nz * nz)  # unit to rounding; keeps drift out
+        qw, qx, qy, qz = nw / norm, nx / norm, ny / norm, nz / norm
+        fk = fs[k]
+        ex, ey, ez = (
+            ex + a * (alpha_z * (beta_z * erx - ex) + fk[0]),
+            ey + a * (alpha_z * (beta_z * ery - ey) + fk[1]),
+            ez + a * (alpha_z * (beta_z * erz - ez) + fk[2]),
+        )
+        out[k + 1] = (qw, qx, qy, qz)
     return out
 
 

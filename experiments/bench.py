@@ -532,6 +532,8 @@ def render_markdown(report: dict) -> str:
                 f"{s['rollout_s']:.3f} | {s['total_s']:.3f} | {s['peak_rss_mb']:.1f} | {s['rss_increase_mb']:.1f} | "
                 f"{s['tracemalloc_peak_mb']:.1f} | {_fmt_e(s['mse'])} |"
             )
+    if report.get("cartesian"):
+        lines += [""] + render_cartesian(report["cartesian"])
     lines += ["", "## Method parameters", ""]
     settings = report.get("our_model_settings", {})
     for m, d in report["methods"].items():
@@ -634,6 +636,91 @@ def environment() -> dict:
 # ---------------------------------------------------------------- main
 
 
+# ---------------------------------------------------------------- Cartesian poses (issue 12)
+#: Pose benchmark: a 90 degree rotation about z (with a wobble about x and y) and a 3-D position
+#: movement, at rest at both ends, P samples over T seconds.
+CARTESIAN = {"n_samples": 1000, "duration_s": 1.0, "kernels": [10, 20, 30]}
+CARTESIAN_QUICK = {"n_samples": 500, "duration_s": 1.0, "kernels": [20]}
+
+
+def cartesian_demo(n_samples: int, duration: float) -> tuple[np.ndarray, np.ndarray]:
+    """Poses ``(P, 7)``: position (m) then unit quaternion (w, x, y, z); 90 degrees about z overall."""
+    from dmpplus import quaternion as quat
+    from dmpplus.trajectories import minimum_jerk_profile
+
+    t = np.linspace(0.0, duration, n_samples)
+    u = t / duration
+    s = minimum_jerk_profile(u)
+    pos = np.column_stack([0.3 * s, 0.1 * np.sin(np.pi * u) ** 2, 0.2 + 0.05 * s])
+    bump = np.sin(np.pi * u) ** 2
+    rv = np.column_stack([0.3 * bump, 0.2 * bump * np.sin(2 * np.pi * u), 0.5 * np.pi * s])
+    return t, np.hstack([pos, quat.exp(rv)])
+
+
+def _pose_errors(ref: np.ndarray, out: np.ndarray) -> dict:
+    from dmpplus import quaternion as quat
+
+    def rms_rad(a, b):
+        return float(np.sqrt(np.mean(quat.angle_between(a, b) ** 2)))
+
+    errs = {
+        "orientation_rms_rad": rms_rad(ref[:, 3:], out[:, 3:]),
+        "position_rms_m": float(np.sqrt(np.mean(np.sum((ref[:, :3] - out[:, :3]) ** 2, axis=1)))),
+        "max_unit_norm_error": float(np.max(np.abs(np.linalg.norm(out[:, 3:], axis=1) - 1.0))),
+    }
+    # the one-sample lead of movement_primitives' output (see the README): the error shifted back
+    errs["orientation_rms_rad_shift1"] = rms_rad(ref[1:, 3:], out[:-1, 3:])
+    return errs
+
+
+def run_cartesian(cfg: dict, repeats: int) -> dict:
+    """CartesianDMPPlus (lwr, global) against movement_primitives' CartesianDMP at equal N, same data and grid."""
+    from dmpplus.cartesian import CartesianDMPPlus
+    from experiments.peers import cartesian_peer_adapter
+
+    t, poses = cartesian_demo(cfg["n_samples"], cfg["duration_s"])
+    peer = cartesian_peer_adapter()
+    methods = {
+        "dmpplus_cartesian_lwr": (lambda n: CartesianDMPPlus(n).fit(t, poses), lambda m: m.rollout(t)),
+        "dmpplus_cartesian_global": (lambda n: CartesianDMPPlus(n, fit="global").fit(t, poses), lambda m: m.rollout(t)),
+    }
+    if peer.available:
+        methods[peer.name] = (lambda n: peer.fit(t, poses, n), lambda m: peer.rollout(m, t))
+    rows = []
+    for n in cfg["kernels"]:
+        for name, (fit, roll) in methods.items():
+            fit_s, model = _timed(lambda: fit(n), repeats)
+            roll_s, out = _timed(lambda: roll(model), repeats)
+            rows.append({"method": name, "n_kernels": n, "fit_median_s": statistics.median(fit_s),
+                         "rollout_median_s": statistics.median(roll_s), **_pose_errors(poses, out)})
+    return {"config": cfg, "repeats": repeats, "rows": rows,
+            "skipped": None if peer.available else peer.skip_reason,
+            "data": "0.3 x 0.1 x 0.05 m position movement and a 90 degree rotation about z, at rest at both ends"}
+
+
+def render_cartesian(section: dict) -> list[str]:
+    cfg = section["config"]
+    lines = [
+        "## Cartesian poses (position + unit quaternion)",
+        "",
+        f"Data: {section['data']}; P = {cfg['n_samples']} samples over {cfg['duration_s']} s. Orientation error: "
+        "RMS rotation angle to the demonstration; 'shift 1': compared one sample later (movement_primitives' "
+        f"output leads by one sample). Medians of {section['repeats']} timings.",
+        "",
+        "| N | method | orientation RMS (rad) | shift 1 (rad) | position RMS (m) | unit-norm error | fit (ms) | rollout (ms) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in section["rows"]:
+        lines.append(
+            f"| {r['n_kernels']} | {r['method']} | {r['orientation_rms_rad']:.2e} | {r['orientation_rms_rad_shift1']:.2e} | "
+            f"{r['position_rms_m']:.2e} | {r['max_unit_norm_error']:.1e} | {1e3 * r['fit_median_s']:.2f} | "
+            f"{1e3 * r['rollout_median_s']:.2f} |"
+        )
+    if section.get("skipped"):
+        lines += ["", f"Skipped: {section['skipped']}"]
+    return lines + [""]
+
+
 def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = False, scale: bool = True,
         progress: bool = True) -> dict:
     from tqdm import tqdm
@@ -676,6 +763,7 @@ def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = Fal
         scale_rows.append(run_scale(name, cfg["scale"]))
         bar.update(1)
     bar.close()
+    cartesian = run_cartesian(CARTESIAN_QUICK if quick else CARTESIAN, min(repeats, 5))  # Cartesian poses (issue 12)
 
     env = environment()
     env["loadavg_at_start"] = load_start
@@ -705,6 +793,7 @@ def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = Fal
         "alignment_summary": alignment_summary(results),
         "speed_ratios": speed_ratios(results, ours),
         "scale": scale_rows,
+        "cartesian": cartesian,
         "paper_table1_mse_x1e3": {str(k): v for k, v in PAPER_TABLE1_X1E3.items()},
     }
     report = _sanitize(json.loads(json.dumps(report, default=_json_default)))

@@ -312,3 +312,40 @@ def peer_adapters(include_extra: bool = True) -> list[Adapter]:
             )
         )
     return out
+
+
+# ---------------------------------------------------------------- Cartesian poses (issue 12)
+
+
+def fit_movement_primitives_cartesian(t, poses, n_kernels):
+    """movement_primitives 0.9.1 ``CartesianDMP``: position + quaternion (w, x, y, z), its defaults otherwise.
+
+    ``execution_time=t[-1]-t[0]``, ``dt=t[1]-t[0]``, ``n_weights_per_dim=N``; its internal
+    integration step ``int_dt`` stays at its default 0.001 s. ``imitate(t, poses)`` then
+    ``open_loop()``; the first P samples are kept, as for its ``DMP``.
+    """
+    from movement_primitives.dmp import CartesianDMP
+
+    t = np.asarray(t, dtype=float)
+    dmp = CartesianDMP(execution_time=float(t[-1] - t[0]), dt=float(t[1] - t[0]), n_weights_per_dim=int(n_kernels))
+    dmp.imitate(t - t[0], np.asarray(poses, dtype=float))
+    return _MPModel(dmp, False, len(t))
+
+
+def rollout_movement_primitives_cartesian(model: _MPModel, t):
+    return rollout_movement_primitives(model, t)
+
+
+def cartesian_peer_adapter() -> Adapter:
+    ok, ver, why = _probe("movement_primitives.dmp", "movement-primitives")
+    return Adapter(
+        name="movement_primitives_cartesian",
+        library="movement_primitives",
+        fit_fn=fit_movement_primitives_cartesian,
+        rollout_fn=rollout_movement_primitives_cartesian,
+        available=ok,
+        version=ver,
+        skip_reason=why,
+        params={"execution_time": "t[-1]-t[0]", "dt": "t[1]-t[0]", "n_weights_per_dim": "N", "int_dt": 0.001},
+        notes="CartesianDMP (quaternion DMP of Ude et al. 2014 with classic Gaussian kernels)",
+    )

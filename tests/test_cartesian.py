@@ -155,3 +155,19 @@ def test_bad_goal_and_unfitted_use_are_refused():
         model.rollout(goal=[1.0, 0.0, 0.0, 1.0])
     with pytest.raises(DMPError, match="kernel layout"):
         model.update(t[10:30], poses[10:30], phi=1e-3)
+
+
+def test_bench_section_beats_movement_primitives_at_equal_n():
+    """experiments.bench's Cartesian section: same data, same N; orientation error below mp's CartesianDMP."""
+    from experiments import bench
+
+    sec = bench.run_cartesian(bench.CARTESIAN_QUICK, 1)
+    rows = {r["method"]: r for r in sec["rows"]}
+    assert {"dmpplus_cartesian_lwr", "dmpplus_cartesian_global"} <= set(rows)
+    for r in rows.values():
+        assert r["max_unit_norm_error"] < 1e-12
+    if "movement_primitives_cartesian" in rows:  # at N = 20 both of our fits beat the peer on orientation
+        peer = rows["movement_primitives_cartesian"]["orientation_rms_rad"]
+        assert rows["dmpplus_cartesian_lwr"]["orientation_rms_rad"] < peer
+        assert rows["dmpplus_cartesian_global"]["orientation_rms_rad"] < peer
+    assert "## Cartesian poses" in "\n".join(bench.render_cartesian(sec))
