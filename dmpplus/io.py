@@ -23,6 +23,14 @@ _ARRAYS = ("centers", "widths", "weights", "biases", "start", "goal", "z0")
 _SCALARS = {"t0": float, "dt": float, "duration": float, "n_samples": int, "one_dim": bool}
 #: Written only when present: what an update adds.
 _OPTIONAL = {"updated_kernels": np.int64, "spring_offset": float}
+#: Loaders of further model kinds in the same format, registered by the modules defining them
+#: (``dmpplus.rhythmic``), so this module never imports them: ``kind -> loader(data, source, expected)``.
+_KIND_LOADERS: dict[str, Any] = {}
+
+
+def register_kind(kind: str, loader) -> None:
+    """Let :func:`load_model` read files of ``kind`` with ``loader(data, source, expected)``."""
+    _KIND_LOADERS[kind] = loader
 
 
 def atomic_write_text(path, text: str) -> None:
@@ -73,8 +81,10 @@ def model_from_dict(data: Any, source: str, expected=None):
     if data.get("version") != VERSION:
         raise DMPError(f"{source} has model format version {data.get('version')!r}; this dmpplus reads version {VERSION}")
     kind = data.get("kind")
+    if isinstance(kind, str) and kind in _KIND_LOADERS:
+        return _KIND_LOADERS[kind](data, source, expected)
     if kind not in kinds:
-        raise DMPError(f"{source} holds a model of unknown kind {kind!r}; expected one of {sorted(kinds)}")
+        raise DMPError(f"{source} holds a model of unknown kind {kind!r}; expected one of {sorted([*kinds, *_KIND_LOADERS])}")
     cls = kinds[kind]
     if expected is not None and cls is not expected:
         raise DMPError(f"{source} holds a {kind} model; use {kind}.load() or dmpplus.load() instead of {expected.__name__}.load()")
