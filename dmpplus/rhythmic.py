@@ -45,7 +45,7 @@ from .io import FORMAT, VERSION, atomic_write_text, register_kind
 from .kernels import CHUNK_ROWS
 from .regression import global_least_squares, solve_lwr_with_bias, solve_lwr_without_bias
 
-__all__ = ["RhythmicDMP", "RhythmicDMPPlus", "RhythmicStepper", "estimate_period", "wrap_angle"]
+__all__ = ["RhythmicDMP", "RhythmicDMPPlus", "RhythmicStepper", "estimate_period", "smooth_profile", "wrap_angle"]
 
 TWO_PI = 2.0 * np.pi
 FIT_MODES = ("lwr", "global")
@@ -163,6 +163,30 @@ def _modulation(value, n: int, name: str, default: float) -> np.ndarray:
         k = int(np.argmax(a <= 0.0))
         raise DMPError(f"{name} must be > 0; {name}[{k}] = {a[k]!r}")
     return a
+
+
+def smooth_profile(t: np.ndarray, x: np.ndarray, time_constant_s: float) -> np.ndarray:
+    """First-order low-pass ``tc dx_f/dt = x - x_f`` of a profile ``(P,)`` or ``(P, D)``, starting at ``x[0]``.
+
+    How Ijspeert et al. (2013) make a goal change smooth (a filtered goal), applied here to every
+    modulation: a step becomes an exponential transition with continuous value. Exact
+    discretisation per step, ``a_k = exp(-dt_k / tc)``. A constant profile is returned as is.
+    """
+    x = np.asarray(x, dtype=float)
+    if time_constant_s <= 0.0 or x.shape[0] < 2 or np.all(x == x[0]):
+        return x
+    x2 = x.reshape(x.shape[0], -1)
+    a = np.exp(-np.diff(t) / time_constant_s)
+    out = np.empty_like(x2)
+    out[0] = x2[0]
+    if np.ptp(a) <= 1e-12 * a[0]:
+        from scipy.signal import lfilter
+
+        out[1:], _ = lfilter([1.0 - a[0]], [1.0, -a[0]], x2[:-1], axis=0, zi=(a[0] * x2[0])[None, :])
+    else:
+        for k in range(x2.shape[0] - 1):
+            out[k + 1] = a[k] * out[k] + (1.0 - a[k]) * x2[k]
+    return out.reshape(x.shape)
 
 
 class _RhythmicPrimitive:
@@ -400,6 +424,7 @@ class _RhythmicPrimitive:
         start=None,
         start_velocity=None,
         phase0: float = 0.0,
+        transition_s=None,
     ) -> np.ndarray:
         """Reproduce the rhythmic movement by explicit Euler integration, for any number of periods.
 
@@ -408,8 +433,10 @@ class _RhythmicPrimitive:
         ``amplitude`` ``r`` (1 = as demonstrated; scales the oscillation about the anchor),
         ``offset`` the anchor ``g`` (a point ``(D,)`` or ``(P, D)``; default the demonstration's
         midrange), ``period`` ``T`` in s (frequency modulation: the phase advances by
-        ``2 pi dt / T[k]`` at step k). The second-order system of eq. (1) filters a sudden change
-        of a modulation into a smooth transition of the path. ``start`` (default: the
+        ``2 pi dt / T[k]`` at step k). Each changing profile is first low-passed with time constant
+        ``transition_s`` (:func:`smooth_profile`; default ``tau = T / (2 pi)``, the system's own time
+        unit; 0 applies it raw), so even a step in a modulation changes the path smoothly; the
+        frequency is filtered as ``1 / T``. ``start`` (default: the
         demonstration's start, scaled by the amplitude), ``start_velocity`` (units/s; default the
         demonstration's, scaled) and ``phase0`` (rad, default 0: the phase of the demonstration's
         first sample) set the initial state. Constant modulation on a uniform grid runs without a
@@ -431,6 +458,10 @@ class _RhythmicPrimitive:
         r = _modulation(amplitude, n, "amplitude", 1.0)
         T = _modulation(period, n, "period", s["period"])
         g = self._anchor_profile(s, offset, n)
+        tc = s["period"] / TWO_PI if transition_s is None else v.nonnegative_float(transition_s, "transition_s")
+        r = smooth_profile(t, r, tc)
+        T = 1.0 / smooth_profile(t, 1.0 / T, tc)
+        g = smooth_profile(t, g, tc)
         y0, z0 = self._initial_state(s, start, start_velocity, r[0], g[0], T[0])
         dphi = TWO_PI * np.diff(t) / T[:-1]  # phase step k -> k+1, (P-1,)
         phi = float(phase0) + np.concatenate([[0.0], np.cumsum(dphi)])

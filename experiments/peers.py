@@ -237,6 +237,40 @@ def rollout_pydmps_default_dt(model: _PDModel, t):
     return out[:, 0] if model.squeeze else out
 
 
+# ---------------------------------------------------------------- pydmps rhythmic (issue 13)
+
+
+def fit_pydmps_rhythmic(t, y, n_kernels):
+    """pydmps 0.2 ``DMPs_rhythmic`` on one period ``y`` ``(P,)``/``(P, D)`` sampled at ``t`` = ``[0, T)``.
+
+    pydmps runs one period over ``2 pi`` of its own time (``cs.run_time``) with ``dt = 2 pi / P``,
+    so ``timesteps = P`` (set explicitly: ``int(2 pi / dt)`` may round to ``P - 1``). Its
+    ``imitate_path`` maps the given samples onto ``linspace(0, 2 pi, len)``, so the period is
+    passed closed (``y[0]`` appended): its sample ``k`` is then exactly our sample ``k``. Every
+    other parameter is at its default (``n_bfs = N``, ``h = N``, anchor = midrange).
+    """
+    from pydmps.dmp_rhythmic import DMPs_rhythmic
+
+    Y, squeeze = _as_2d(y)
+    P = len(t)
+    dmp = DMPs_rhythmic(n_dmps=Y.shape[1], n_bfs=int(n_kernels), dt=2.0 * np.pi / P)
+    dmp.timesteps = P
+    dmp.cs.timesteps = P
+    dmp.imitate_path(y_des=np.ascontiguousarray(np.vstack([Y, Y[:1]]).T))
+    return _PDModel(dmp, squeeze, Y[0].copy(), P, "ours")
+
+
+def rollout_pydmps_rhythmic(model: _PDModel, n_periods: int = 2):
+    """``n_periods`` periods on our grid: pydmps' output ``k`` is the state after step ``k``, our sample ``k + 1``.
+
+    pydmps starts from rest (``dy = 0``), so its first period holds the start-up transient.
+    """
+    P = model.n_samples
+    y_track, _, _ = model.dmp.rollout(timesteps=n_periods * P - 1)
+    Y = np.vstack([model.y0[None, :], y_track])
+    return Y[:, 0] if model.squeeze else Y
+
+
 # ---------------------------------------------------------------- registry
 
 

@@ -1,0 +1,287 @@
+"""Rhythmic DMP and DMP+ (dmpplus.rhythmic): accuracy, periodicity, modulation, update, persistence."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from dmpplus import DMPError, DMPPlus, RhythmicDMP, RhythmicDMPPlus, estimate_period, load, mse
+from dmpplus.dynamics import forcing_targets
+from dmpplus.trajectories import minimum_jerk_profile
+
+T = 10.0
+DT = 0.02
+N = 20
+
+
+def one_period(n_periods: int = 1):
+    t = np.arange(int(round(n_periods * T / DT))) * DT
+    return t, t / T
+
+
+def eight(s, lobe: float = 1.0):
+    """The 20 x 10 cm eight at constant speed, right lobe for s in [0.25, 0.75] scaled by ``lobe``."""
+    base = np.column_stack([0.1 * np.sin(2 * np.pi * (s + 0.75)), 0.05 * np.sin(4 * np.pi * (s + 0.75))])
+    f = np.mod(s, 1.0)
+    up = minimum_jerk_profile(np.clip((f - 0.2) / 0.1, 0, 1))
+    down = minimum_jerk_profile(np.clip((0.8 - f) / 0.1, 0, 1))
+    return base * (1 - (1 - lobe) * up * down)[:, None]
+
+
+def sharp(s):
+    """A periodic signal with a sharp feature: a narrow von Mises bump (0.22 rad, 0.7 kernel spacings at N = 20) on a slow sine."""
+    return np.exp(20.0 * (np.cos(2 * np.pi * s) - 1.0)) + 0.3 * np.sin(2 * np.pi * s)
+
+
+def steady_mse(model, y, periods: int = 3):
+    """MSE of the last of ``periods`` periods against one period ``y``."""
+    p = y.shape[0]
+    out = model.rollout(n_periods=periods)
+    return mse(y, out[(periods - 1) * p : periods * p])
+
+
+# ------------------------------------------------------------------ accuracy (issue 13, first "Done when")
+@pytest.mark.parametrize("signal", ["eight", "sharp"])
+def test_rhythmic_dmpplus_has_a_tenth_of_the_rhythmic_dmp_error_at_n20(signal):
+    t, s = one_period()
+    y = eight(s) if signal == "eight" else sharp(s)
+    plus = RhythmicDMPPlus(N).fit(t, y, period=T)
+    dmp = RhythmicDMP(N).fit(t, y, period=T)
+    e_plus, e_dmp = mse(y, plus.rollout()), mse(y, dmp.rollout())
+    assert e_plus <= 0.1 * e_dmp, (e_plus, e_dmp)
+    assert steady_mse(plus, y) <= 0.1 * steady_mse(dmp, y)
+
+
+def test_rhythmic_dmpplus_beats_pydmps_rhythmic_at_n20():
+    pytest.importorskip("pydmps")
+    from experiments.peers import fit_pydmps_rhythmic, rollout_pydmps_rhythmic
+
+    t, s = one_period()
+    for y in (eight(s), sharp(s)):
+        peer = rollout_pydmps_rhythmic(fit_pydmps_rhythmic(t, y, N), n_periods=2)
+        ours = RhythmicDMPPlus(N).fit(t, y, period=T)
+        assert steady_mse(ours, y, 2) <= 0.1 * mse(y, peer[-y.shape[0]:])
+
+
+def test_targets_reproduce_the_demonstration_exactly():
+    # a forcing term equal to its targets reproduces the samples: check through a kernel-rich global fit
+    t, s = one_period()
+    y = eight(s)
+    m = RhythmicDMP(200, fit="global").fit(t, y, period=T)
+    assert mse(y, m.rollout()) < 1e-14
+
+
+def test_repeated_periods_do_not_drift():
+    t, s = one_period()
+    y = eight(s)
+    m = RhythmicDMPPlus(N).fit(t, y, period=T)
+    out = m.rollout(n_periods=8)
+    p = y.shape[0]
+    errs = [mse(y, out[k * p : (k + 1) * p]) for k in range(8)]
+    assert max(errs[1:]) <= 1.01 * min(errs[1:])
+    np.testing.assert_allclose(out[p : 2 * p], out[6 * p : 7 * p], atol=1e-9)
+
+
+def test_several_periods_fit_with_estimated_period():
+    t, s = one_period(3)
+    rng = np.random.default_rng(0)
+    y = eight(s) + 1e-5 * rng.standard_normal((t.shape[0], 2))
+    assert estimate_period(t, y) == pytest.approx(T, rel=1e-3)
+    m = RhythmicDMPPlus(N).fit(t, y)
+    assert m.period == pytest.approx(T, rel=1e-3)
+    t1, s1 = one_period()
+    assert steady_mse(m, eight(s1)) < 1e-7
+
+
+def test_period_of_a_single_closed_period():
+    t, s = one_period()
+    assert estimate_period(t, eight(s)) == pytest.approx(T, rel=1e-9)  # samples [0, T): span + dt
+    ti = np.linspace(0, T, 501)
+    assert estimate_period(ti, eight(ti / T)) == pytest.approx(T, rel=1e-9)  # [0, T] inclusive
+
+
+def test_period_estimation_refuses_an_open_stroke():
+    t = np.linspace(0, 1, 200)
+    with pytest.raises(DMPError, match="cannot estimate the period"):
+        estimate_period(t, t**2)
+    with pytest.raises(DMPError, match="constant"):
+        estimate_period(t, np.ones(200))
+
+
+# ------------------------------------------------------------------ modulation and stepper
+def test_amplitude_offset_and_period_scale_the_limit_cycle():
+    t, s = one_period()
+    y = eight(s)
+    m = RhythmicDMPPlus(N).fit(t, y, period=T)
+    p = y.shape[0]
+    base = m.rollout(n_periods=2)[p : 2 * p]
+    big = m.rollout(n_periods=2, amplitude=2.0, offset=[0.01, -0.02])[p : 2 * p]
+    g = m.anchor
+    np.testing.assert_allclose(big - np.array([0.01, -0.02]), 2.0 * (base - g), atol=1e-12)
+    # twice the period on a grid twice as long: the same path (Euler in phase steps)
+    slow = m.rollout(np.arange(2 * (2 * p) + 1) * DT, period=2 * T)
+    np.testing.assert_allclose(slow[::2][p : 2 * p], base, atol=2e-4)
+
+
+def test_modulation_changing_mid_movement_is_smooth():
+    t, s = one_period()
+    m = RhythmicDMPPlus(N).fit(t, eight(s), period=T)
+    tt = np.arange(4 * t.shape[0]) * DT
+    r = np.where(tt < 12.0, 1.0, 1.5)  # a step in amplitude
+    per = np.where(tt < 15.0, T, 0.8 * T)  # and in frequency
+    y = m.rollout(tt, amplitude=r, period=per)
+    raw = m.rollout(tt, amplitude=r, period=per, transition_s=0.0)
+    acc = np.diff(y, 2, axis=0) / DT**2
+    acc_raw = np.diff(raw, 2, axis=0) / DT**2
+    ref = np.diff(m.rollout(tt), 2, axis=0) / DT**2
+    # filtered, the acceleration changes per step no more than the faster, larger path's own
+    # (1.5 / 0.8^3 times the unmodulated one's); raw, the steps make it jump 10x more
+    own = (1.5 / 0.8**3) * np.abs(np.diff(ref, axis=0)).max()
+    assert np.abs(np.diff(acc, axis=0)).max() < own < 0.1 * np.abs(np.diff(acc_raw, axis=0)).max()
+    # the steady acceleration is 1.5 / 0.8^2 as large; the transition overshoots it by < 50 %
+    assert np.abs(acc).max() < 1.5 * (1.5 / 0.8**2) * np.abs(ref).max()
+    # after the change, the oscillation is 1.5x as large
+    last = y[-t.shape[0] :]
+    assert np.ptp(last[:, 0]) == pytest.approx(1.5 * np.ptp(eight(s)[:, 0]), rel=0.01)
+
+
+def test_stepper_matches_rollout_and_couples():
+    t, s = one_period()
+    m = RhythmicDMPPlus(N).fit(t, eight(s), period=T)
+    ref = m.rollout(n_periods=1.5)
+    st = m.stepper()
+    ys = np.array([ref[0]] + [st.step(DT) for _ in range(ref.shape[0] - 1)])
+    np.testing.assert_allclose(ys, ref, atol=1e-12)
+    st2 = m.stepper()
+    pushed = [st2.step(DT, coupling=[5.0, 0.0]) for _ in range(50)]
+    assert pushed[-1][0] > ref[50][0] + 1e-4
+
+
+def test_inputs_are_validated():
+    t, s = one_period()
+    y = eight(s)
+    with pytest.raises(DMPError, match="whole period"):
+        RhythmicDMPPlus(N).fit(t, y, period=2 * T)
+    with pytest.raises(DMPError, match="uniformly"):
+        RhythmicDMPPlus(N).fit(np.sort(np.r_[t[:-1], t[-2] + 0.001]), y, period=T)
+    m = RhythmicDMPPlus(N).fit(t, y, period=T)
+    with pytest.raises(DMPError, match="amplitude"):
+        m.rollout(amplitude=-1.0)
+    with pytest.raises(DMPError, match="period"):
+        m.rollout(period=np.ones(3))
+    with pytest.raises(DMPError, match="either t or n_periods"):
+        m.rollout(t, n_periods=2)
+    with pytest.raises(DMPError, match="fit"):
+        RhythmicDMP(N).rollout()
+    with pytest.raises(DMPError, match="fit must be"):
+        RhythmicDMPPlus(N, fit="magic")
+
+
+# ------------------------------------------------------------------ periodic update (Algorithm 1 on the circle)
+@pytest.mark.parametrize("fit", ["lwr", "global"])
+def test_update_changes_only_touched_kernels(fit):
+    t, s = one_period()
+    m = RhythmicDMPPlus(N, fit=fit).fit(t, eight(s), period=T)
+    seg = (s >= 0.2) & (s <= 0.8)
+    u = m.update(t[seg], eight(s, 0.6)[seg])
+    k = u.updated_kernels
+    assert 0 < k.size < N
+    other = np.setdiff1d(np.arange(N), k)
+    assert np.array_equal(u.weights[other], m.weights[other])
+    assert np.array_equal(u.biases[other], m.biases[other])
+    assert u.period == m.period and np.array_equal(u.anchor, m.anchor)
+    assert not np.array_equal(u.weights[k], m.weights[k])
+    # touched = windows meeting the modified phases, no more
+    phases = 2 * np.pi * s[seg]
+    meets = np.any(np.abs(np.mod(phases[:, None] - u.centers + np.pi, 2 * np.pi) - np.pi) <= u.theta + 2 * (2 * np.pi * DT / T), axis=0)
+    assert set(k) <= set(np.flatnonzero(meets))
+
+
+def test_update_is_as_good_as_a_full_refit_of_the_corrected_period():
+    t, s = one_period()
+    corrected = eight(s, 0.6)
+    m = RhythmicDMPPlus(N).fit(t, eight(s), period=T)
+    seg = (s >= 0.2) & (s <= 0.8)
+    u = m.update(t[seg], corrected[seg])
+    full = RhythmicDMPPlus(N).fit(t, corrected, period=T)
+    assert steady_mse(u, corrected) <= 1.15 * steady_mse(full, corrected)
+
+
+def test_update_wraps_around_the_period():
+    t, s = one_period(2)
+    m = RhythmicDMPPlus(N).fit(t[: t.shape[0] // 2], eight(s[: t.shape[0] // 2]), period=T)
+    seg = (s >= 0.9) & (s <= 1.1)  # crosses the period's end; times on the movement clock
+    y_new = eight(s[seg]) + np.array([0.0, 0.004]) * np.sin(np.pi * (s[seg] - 0.9) / 0.2)[:, None]
+    u = m.update(t[seg], y_new)
+    k = set(u.updated_kernels.tolist())
+    assert 0 in k and N - 1 in k and N // 2 not in k
+    p = t.shape[0] // 2
+    out = u.rollout(n_periods=3)[2 * p : 3 * p]
+    ph = np.mod(s[seg], 1.0)
+    at = np.column_stack([np.interp(np.mod(s[seg], 1.0), s[:p], out[:, d]) for d in range(2)])
+    order = np.argsort(ph)
+    assert np.sqrt(np.mean(np.sum((at[order] - y_new[order]) ** 2, axis=1))) < 5e-4
+
+
+def test_update_refuses_bad_segments():
+    t, s = one_period()
+    m = RhythmicDMPPlus(N).fit(t, eight(s), period=T)
+    with pytest.raises(DMPError, match="less than one period"):
+        m.update(np.arange(600) * DT, eight(np.arange(600) * DT / T))
+    with pytest.raises(DMPError, match="dimension"):
+        m.update(t[:50], np.zeros((50, 3)))
+    with pytest.raises(DMPError, match="clock"):
+        m.update(t[:50], eight(s[:50]), clock="wall")
+
+
+# ------------------------------------------------------------------ persistence
+@pytest.mark.parametrize("cls", [RhythmicDMP, RhythmicDMPPlus])
+def test_save_load_round_trip_is_bit_identical(tmp_path, cls):
+    t, s = one_period()
+    m = cls(N).fit(t, eight(s), period=T)
+    if cls is RhythmicDMPPlus:
+        seg = (s >= 0.2) & (s <= 0.8)
+        m = m.update(t[seg], eight(s, 0.6)[seg])
+    path = tmp_path / "r.json"
+    m.save(path)
+    back = cls.load(path)
+    assert np.array_equal(back.rollout(n_periods=2), m.rollout(n_periods=2))
+    assert np.array_equal(load(path).weights, m.weights)
+    if cls is RhythmicDMPPlus:
+        assert np.array_equal(back.updated_kernels, m.updated_kernels)
+    data = json.loads(path.read_text())
+    assert data["format"] == "dmpplus-model" and data["version"] == 1 and data["kind"] == cls.__name__
+
+
+def test_loading_refuses_the_wrong_kind_and_corruption(tmp_path):
+    t, s = one_period()
+    path = tmp_path / "r.json"
+    RhythmicDMPPlus(N).fit(t, eight(s), period=T).save(path)
+    with pytest.raises(DMPError, match="RhythmicDMPPlus.load"):
+        RhythmicDMP.load(path)
+    with pytest.raises(DMPError, match="RhythmicDMPPlus"):
+        DMPPlus.load(path)
+    data = json.loads(path.read_text())
+    data["state"]["weights"] = data["state"]["weights"][:-1]
+    path.write_text(json.dumps(data))
+    with pytest.raises(DMPError, match="corrupted"):
+        load(path)
+
+
+def test_discrete_models_still_load(tmp_path):
+    t = np.linspace(0, 1, 200)
+    m = DMPPlus(10).fit(t, t**2)
+    m.save(tmp_path / "d.json")
+    assert np.array_equal(load(tmp_path / "d.json").rollout(), m.rollout())
+
+
+def test_forcing_targets_match_dynamics_module():
+    t, s = one_period()
+    y = eight(s)
+    m = RhythmicDMPPlus(N).fit(t, y, period=T)
+    phi, f = m.forcing_targets(t, y)
+    f2, _ = forcing_targets(y, DT, T / (2 * np.pi), m.anchor, m.alpha_z, m.beta_z)
+    np.testing.assert_array_equal(f, f2)
+    assert phi.min() >= 0 and phi.max() < 2 * np.pi
