@@ -194,6 +194,8 @@ def calibrate_pen_force(robot: "DrawingRobot", iterations: int = 4, settle_s: fl
     a_found, a_force = robot.sensor_adr["ink_found"], robot.sensor_adr["ink_force"]
     k_spring = float(m.jnt_stiffness[m.dof_jntid[robot.slide_dof]])
     f = k_spring * (0.002 + robot.pen_plan.press_depth_m)  # the spring at full press (2 mm preload): first guess
+    previous_mode = robot._mode
+    robot.set_control("servo")  # the calibration holds the pose with the position servos
     try:
         for _ in range(iterations):
             robot.reset(q)
@@ -207,6 +209,38 @@ def calibrate_pen_force(robot: "DrawingRobot", iterations: int = 4, settle_s: fl
                 raise SimError("pen calibration failed: the pen pressed at the drawing centre does not touch the table")
             f = float(np.mean(tail[:, a_force]))
     finally:
+        robot.set_control(previous_mode)
         mujoco.mj_setState(m, d, saved, spec)
         mujoco.mj_forward(m, d)
     return f
+
+
+def loop_margins(
+    kp: float, kd: float, inertia: float, delay_s: float, dt: float, velocity_filter_s: float = 0.0
+) -> dict[str, float]:
+    """Stability margins of one joint's PD loop around a rigid inertia, with a loop delay.
+
+    Open loop (continuous approximation of the sampled loop):
+
+        L(s) = (kp + kd s F(s)) exp(-s (delay_s + dt / 2)) / (inertia s^2),  F(s) = 1 / (1 + velocity_filter_s s)
+
+    (dt / 2 is the zero-order hold; F the filter of the differentiated encoder angles). For
+    computed torque the loop is decoupled, inertia = 1, kp = omega^2, kd = 2 omega. Returns the
+    gain-crossover frequency (rad/s), the phase margin (deg) and the delay margin (s: how much
+    more delay the loop tolerates before it oscillates). Standard loop-shaping (e.g. Franklin,
+    Powell & Emami-Naeini, Feedback Control of Dynamic Systems, ch. 6).
+    """
+    for name, v in (("kp", kp), ("kd", kd), ("inertia", inertia), ("dt", dt)):
+        if not (np.isfinite(v) and v > 0):
+            raise SimError(f"{name} must be a positive number; got {v}")
+    if not (np.isfinite(delay_s) and delay_s >= 0 and np.isfinite(velocity_filter_s) and velocity_filter_s >= 0):
+        raise SimError(f"delay_s and velocity_filter_s must be >= 0; got {delay_s}, {velocity_filter_s}")
+    w = np.logspace(-1, 5, 200001)
+    s = 1j * w
+    L0 = (kp + kd * s / (1.0 + velocity_filter_s * s)) / (inertia * s**2)  # without the delay
+    i = int(np.argmax(np.abs(L0) < 1.0))  # |L| falls monotonically through 1 once
+    wc = float(w[i])
+    tau = delay_s + 0.5 * dt
+    phase = float(np.angle(L0[i])) - wc * tau
+    pm = float(np.degrees(np.pi + phase))
+    return {"crossover_rad_s": wc, "phase_margin_deg": pm, "delay_margin_s": float(np.radians(pm) / wc)}

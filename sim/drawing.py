@@ -24,7 +24,8 @@ import pinocchio as pin
 from scipy.interpolate import CubicSpline
 
 from ._io import write_json_atomic, write_npz_atomic
-from .control import servo_ctrl
+from .control import _interp_rows, friction_torques, pen_contact_torques, servo_ctrl
+from .plant import encoder_reading
 from .errors import PathError, SimError, TorqueLimitError, UnstableSimulationError
 from .kinematics import N_JOINTS
 from .metrics import distance_to_polyline, rms
@@ -41,6 +42,8 @@ RUNAWAY_SPEED_FACTOR = 5.0
 CONTACT_FRACTION_OK = 0.99
 #: how often (steps) the state is checked for NaN and runaway velocities
 CHECK_EVERY = 25
+#: time constant (s) of the first-order filter on the differentiated encoder angles (computed torque)
+VELOCITY_FILTER_S = 0.001
 
 
 @dataclass
@@ -193,11 +196,33 @@ def _simulate_stepwise(
     dt = robot.dt
     ctrl = d.ctrl
     servo = robot._mode == "servo"
+    measured = False
     if servo:
         ctrl_path = servo_ctrl(robot, q_d, qd_d, qdd_d)
     else:
         kp, kd = robot.ct_omega**2, 2.0 * robot.ct_omega
         model_p, data_p = robot.kin.model, robot.kin.data
+        plant, cm = robot.plant, robot.controller_model
+        # on a non-ideal plant the loop closes through the encoders (quantised, noisy), the
+        # velocity is their filtered difference (FRI reports positions only), and the reference
+        # is read ahead by the delay the controller assumes
+        measured = not plant.is_ideal
+        if measured:
+            lead = int(round(cm.loop_delay_s / dt))
+            ref = np.minimum(np.arange(K) + lead, K - 1)
+            q_r, qd_r, qdd_r = q_d[ref], qd_d[ref], qdd_d[ref]
+            tau_ff = friction_torques(cm, qd_r, qdd_r)
+            if robot.servo_feedforward == "contact":
+                stride = max(1, int(round(0.01 / dt)))
+                idx = np.unique(np.r_[np.arange(0, K, stride), K - 1])
+                tau_ff += _interp_rows(idx, pen_contact_torques(robot, q_r[idx], qd_r[idx], robot.pen_force_n), K)
+            alpha = dt / (VELOCITY_FILTER_S + dt)
+            v_lag = int(round((VELOCITY_FILTER_S + 0.5 * dt) / dt))
+            noise = (robot.encoder_rng.normal(0.0, plant.encoder_noise_rad, (K, N_JOINTS))
+                     if plant.encoder_noise_rad > 0 else np.zeros((K, N_JOINTS)))
+            quantum = plant.encoder_resolution_rad
+            q_prev = encoder_reading(d.qpos[:N_JOINTS], plant, None)
+            v_f = np.zeros(N_JOINTS)
     qpos, qvel = d.qpos, d.qvel
     act_force, gravcomp = d.actuator_force, d.qfrc_gravcomp
     wall0 = time.perf_counter()
@@ -206,12 +231,25 @@ def _simulate_stepwise(
         sim_slide[k] = qpos[slide]
         if servo:
             ctrl[:N_JOINTS] = ctrl_path[k]
+        elif measured:
+            q_m = qpos[:N_JOINTS] + noise[k]  # the encoders: noisy, quantised (sim.plant.encoder_reading)
+            if quantum > 0:
+                q_m = np.round(q_m / quantum) * quantum
+            v_f += alpha * ((q_m - q_prev) / dt - v_f)
+            q_prev = q_m
+            # feedback against the reference at the measurement's time (the filtered velocity lags by
+            # its time constant plus half a step), feed-forward of the reference when the torque lands
+            a_ref = qdd_r[k] + kp * (q_d[k] - q_m) + kd * (qd_d[max(k - v_lag, 0)] - v_f)
+            ctrl[:N_JOINTS] = pin.rnea(model_p, data_p, q_m, v_f, a_ref) + tau_ff[k]
         else:
             q, v = qpos[:N_JOINTS], qvel[:N_JOINTS]
             a_ref = qdd_d[k] + kp * (q_d[k] - q) + kd * (qd_d[k] - v)
             ctrl[:N_JOINTS] = pin.rnea(model_p, data_p, q, v, a_ref)
         mujoco.mj_step(m, d)  # forward at t_k (forces, contacts), then integrate to t_k+1
-        sim_tau[k] = act_force[:N_JOINTS] + gravcomp[:N_JOINTS] if servo else ctrl[:N_JOINTS]
+        if servo:
+            sim_tau[k] = act_force[:N_JOINTS] + gravcomp[:N_JOINTS]
+        else:
+            sim_tau[k] = act_force[:N_JOINTS] if measured else ctrl[:N_JOINTS]
         if d.ncon:
             con = d.contact
             for i in range(d.ncon):
@@ -335,7 +373,7 @@ def draw(robot: "DrawingRobot", path_xy: np.ndarray, rate_hz: float = 50.0) -> D
             f"path is too fast for the iiwa: joint{j + 1} would need {vmax[j]:.2f} rad/s at t = {t_cmd[k]:.2f} s; "
             f"expected <= {robot.kin.velocity_limit[j]:.2f} rad/s. Slow the path down (lower speed or higher duration)."
         )
-    if robot._mode == "servo" and robot.servo_feedforward == "contact":
+    if robot.servo_feedforward == "contact":
         robot.pen_force_n  # calibrate before the state is set up for this drawing
     robot.reset(q_plan[0])
     log = simulate_joint_trajectory(robot, float(t_cmd[0]), q_d, qd_d, qdd_d, use_rollout=robot.use_rollout)

@@ -35,6 +35,12 @@ __all__ = ["DrawingRobot", "CONTROL_MODES", "GeomShape"]
 
 CONTROL_MODES = ("servo", "computed_torque")
 
+#: computed-torque natural frequency (rad/s) on the ideal plant (no delay: today's default)
+CT_OMEGA_IDEAL = 150.0
+#: ... and on any other plant: phase margin 52 deg at the nominal 2 ms loop delay, 37 deg at 4 ms
+#: (sim.control.loop_margins; omega = 150 keeps 15 deg at 2 ms and is unstable at 4 ms)
+CT_OMEGA_REALISTIC = 60.0
+
 #: rectangle of the drawing frame that the pen can reach comfortably (half extents, m)
 DRAWING_AREA_HALF_M = (0.14, 0.20)
 
@@ -87,19 +93,32 @@ class DrawingRobot:
     Parameters
     ----------
     control:
-        ``"servo"`` (position servos kp 2000, kv 200 with gravity compensation and
-        velocity feed-forward) or ``"computed_torque"`` (torque control with
-        Pinocchio's RNEA).
+        ``"servo"``: KUKA's joint-impedance mode driven over FRI. The drive's own joint
+        loop (MuJoCo position actuators: stiffness kp 2000 N m/rad, damping kv) runs
+        inside the simulator step, undelayed, as the drive loop runs far faster than
+        FRI; the set points ``q_d + (kv / kp) qdot_d + tau_ff / kp`` arrive with the
+        plant's loop delay. ``"computed_torque"``: FRI torque control, the loop closed
+        in Python through the (delayed, quantised) encoders, ``tau = RNEA(q, qdot,
+        qddot_d + Kp e + Kd edot)`` with Pinocchio.
     layout, pen_plan, ik_options:
         Scene placement, pen approach/retreat plan and IK meta-parameters.
     seed:
         Seed of the default random generator (used by ``teach`` when no seed is given).
     ct_natural_freq_rad_s:
-        Natural frequency omega of the computed-torque error dynamics (Kp = omega^2, Kd = 2 omega).
+        Natural frequency omega of the computed-torque error dynamics (Kp = omega^2, Kd = 2 omega);
+        default 150 rad/s on the ideal plant, 60 rad/s otherwise (margins: ``CT_OMEGA_REALISTIC``).
     servo_feedforward:
-        ``"velocity"`` (default: ``ctrl = q_d + (kv / kp) qdot_d``), ``"inverse_dynamics"``
-        (also the RNEA inertial torque of the desired motion) or ``"contact"`` (also the
-        torque holding the expected pen contact, calibrated once); see ``sim.control``.
+        ``"velocity"`` (``ctrl = q_d + (kv / kp) qdot_d``; the default on the ideal plant),
+        ``"inverse_dynamics"`` (also the RNEA inertial torque of the desired motion and the
+        believed joint friction/armature) or ``"contact"`` (also the torque holding the
+        expected pen contact, calibrated once; the default on any other plant; computed torque
+        uses it too); see ``sim.control``. Without free gravity compensation every mode adds
+        gravity from the controller's model.
+    servo_damping_ratio:
+        Joint-impedance damping ratio zeta: kv_j = 2 zeta sqrt(kp I_j) with I_j the controller's
+        joint inertia at the drawing centre. None: the MJCF's kv = 200 on the ideal plant,
+        zeta = 1 otherwise (kv = 200 is zeta 6-8 on the wrist, beyond what a sampled drive loop
+        sustains).
     strict_torque:
         Raise ``TorqueLimitError`` when a torque exceeds the iiwa's limit, instead of
         reporting it in the result.
@@ -123,18 +142,24 @@ class DrawingRobot:
         ik_options: IKOptions | None = None,
         seed: int = 0,
         strict_torque: bool = False,
-        ct_natural_freq_rad_s: float = 150.0,
-        servo_feedforward: str = "velocity",
+        ct_natural_freq_rad_s: float | None = None,
+        servo_feedforward: str | None = None,
         plant: "str | Plant | dict | None" = "ideal",
         controller_model: ControllerModel | None = None,
+        servo_damping_ratio: float | None = None,
     ) -> None:
+        if control not in CONTROL_MODES:
+            raise SimError(f"control must be one of {CONTROL_MODES}; got {control!r}")
         self.plant: Plant = resolve_plant(plant)
+        ideal = self.plant.is_ideal
         if controller_model is not None and not isinstance(controller_model, ControllerModel):
             raise SimError(f"controller_model must be a sim.control.ControllerModel; got {type(controller_model).__name__}")
         #: what the controller believes beyond the model files (default: ControllerModel.for_plant)
         self.controller_model = controller_model or ControllerModel.for_plant(self.plant)
-        if control not in CONTROL_MODES:
-            raise SimError(f"control must be one of {CONTROL_MODES}; got {control!r}")
+        if servo_feedforward is None:
+            servo_feedforward = "velocity" if ideal else "contact"
+        if ct_natural_freq_rad_s is None:
+            ct_natural_freq_rad_s = CT_OMEGA_IDEAL if ideal else CT_OMEGA_REALISTIC
         if servo_feedforward not in SERVO_FEEDFORWARDS:
             raise SimError(f"servo_feedforward must be one of {SERVO_FEEDFORWARDS}; got {servo_feedforward!r}")
         self.servo_feedforward = servo_feedforward
@@ -249,7 +274,22 @@ class DrawingRobot:
         if not sol.converged:
             raise SimError(f"the drawing centre is unreachable from the home pose (residual {sol.residual_m:.2e} m)")
         self.q_centre = sol.q
+        if servo_damping_ratio is None and not self.plant.is_ideal:
+            servo_damping_ratio = 1.0
+        if servo_damping_ratio is not None:
+            if not (np.isfinite(servo_damping_ratio) and 0.3 <= servo_damping_ratio <= 3.0):
+                raise SimError(f"servo_damping_ratio must be in [0.3, 3]; got {servo_damping_ratio}")
+            # joint-impedance damping D_j = 2 zeta sqrt(K_j I_j), I_j the controller's joint inertia
+            # at the drawing centre (its rigid-body model plus the armature it believes in)
+            self.kv = 2.0 * servo_damping_ratio * np.sqrt(self.kp * self.joint_inertia_model(self.q_centre))
+            self._servo_bias[self.actuator_ids, 2] = -self.kv
+        self.servo_damping_ratio = servo_damping_ratio
         self.set_control(control)
+
+    def joint_inertia_model(self, q: np.ndarray) -> np.ndarray:
+        """Diagonal of the controller's joint-space inertia at ``q`` (7,): M_jj(q) + believed armature (kg m^2)."""
+        M = pin.crba(self.kin.model, self.kin.data, np.asarray(q, dtype=float))
+        return np.diag(M).copy() + np.asarray(self.controller_model.armature_kg_m2)
 
     # -- frames ---------------------------------------------------------------------
     def base_T_tip_target(self, table_xyz: np.ndarray) -> np.ndarray:

@@ -119,3 +119,42 @@ def test_realistic_eight_is_drawn_within_a_millimetre(realistic):
     assert res.contact_fraction >= 0.99
     assert res.drawn_rms_mm <= 1.0
     assert np.all(np.isfinite(res.sim_q))
+
+
+def test_loop_margins_match_the_textbook_pd():
+    """PD on a unit inertia, no delay, continuous: crossover 2.058 omega, phase margin 76.3 deg."""
+    from sim.control import loop_margins
+
+    w = 100.0
+    m = loop_margins(w * w, 2 * w, 1.0, 0.0, 1e-9)
+    assert m["crossover_rad_s"] == pytest.approx(w * np.sqrt(2 + np.sqrt(5)), rel=1e-3)
+    assert m["phase_margin_deg"] == pytest.approx(np.degrees(np.arctan(2 * np.sqrt(2 + np.sqrt(5)))), abs=0.05)
+    # a delay eats phase at the crossover: tau * wc radians
+    d = loop_margins(w * w, 2 * w, 1.0, 0.002, 1e-9)
+    assert m["phase_margin_deg"] - d["phase_margin_deg"] == pytest.approx(np.degrees(0.002 * m["crossover_rad_s"]), abs=0.05)
+    with pytest.raises(SimError):
+        loop_margins(-1.0, 1.0, 1.0, 0.0, 0.001)
+
+
+def test_realistic_computed_torque_gains_keep_margin_with_the_delay():
+    from sim.control import loop_margins
+    from sim.drawing import VELOCITY_FILTER_S
+    from sim.robot import CT_OMEGA_REALISTIC
+
+    w = CT_OMEGA_REALISTIC
+    nominal = loop_margins(w * w, 2 * w, 1.0, 0.002, 0.001, VELOCITY_FILTER_S)
+    worst = loop_margins(w * w, 2 * w, 1.0, 0.004, 0.001, VELOCITY_FILTER_S)
+    assert nominal["phase_margin_deg"] >= 45.0 and worst["phase_margin_deg"] >= 30.0
+    # today's omega = 150 rad/s would be unstable with 4 ms of delay
+    assert loop_margins(150.0**2, 300.0, 1.0, 0.004, 0.001, VELOCITY_FILTER_S)["phase_margin_deg"] < 0.0
+
+
+def test_computed_torque_on_delayed_plant_is_stable_with_default_gains_not_with_todays():
+    """The margin computed above, seen in the simulation: 4 ms of delay on a short eight."""
+    path = 0.5 * _eight(4.0)
+    plant = Plant.preset("realistic").replace(loop_delay_steps=4)
+    ok = DrawingRobot(control="computed_torque", plant=plant).draw(path, 50.0)
+    assert ok.contact_fraction >= 0.99 and ok.drawn_rms_mm < 1.5 and ok.max_torque_ratio < 0.5
+    bad = DrawingRobot(control="computed_torque", plant=plant, ct_natural_freq_rad_s=150.0).draw(path, 50.0)
+    # it oscillates until the torques saturate at the iiwa's limits, and the pen chatters
+    assert bad.max_torque_ratio > 0.99 and bad.contact_fraction < 0.95
