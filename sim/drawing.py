@@ -34,7 +34,7 @@ from .trajectory import check_in_area, plan_pen_path, validate_path
 if TYPE_CHECKING:
     from .robot import DrawingRobot
 
-__all__ = ["DrawingResult", "draw", "StepLog", "simulate_joint_trajectory", "check_step_state"]
+__all__ = ["DrawingResult", "draw", "StepLog", "simulate_joint_trajectory", "check_step_state", "rollout_chunked"]
 
 #: a joint velocity above this multiple of the iiwa's speed limit means the simulation ran away
 RUNAWAY_SPEED_FACTOR = 5.0
@@ -111,18 +111,44 @@ def simulate_joint_trajectory(
     return _simulate_stepwise(robot, t0, q_d, qd_d, qdd_d)
 
 
-def _simulate_servo_rollout(robot: "DrawingRobot", t0: float, ctrl: np.ndarray) -> StepLog:
+def rollout_chunked(
+    m: mujoco.MjModel, d: mujoco.MjData, state0: np.ndarray, ctrl: np.ndarray, chunk_steps: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """``mujoco.rollout`` of the open-loop controls ``ctrl`` (K, nu) from ``state0`` (full physics), in chunks.
+
+    Python handles signals only between C calls: chunks of ``chunk_steps`` steps (a few tens
+    of milliseconds of wall time each) let a Ctrl-C (``KeyboardInterrupt``) act within one
+    chunk. Each chunk starts from the previous one's last state and solver warm start, so the
+    result is bit-identical to one call. Returns the states (K, nstate) and sensors (K, nsensor).
+    """
     from mujoco import rollout
 
+    if not (isinstance(chunk_steps, (int, np.integer)) and chunk_steps >= 1):
+        raise SimError(f"chunk_steps must be a positive integer; got {chunk_steps!r}")
+    K = len(ctrl)
+    spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    state = np.empty((K, mujoco.mj_stateSize(m, spec)))
+    sens = np.empty((K, m.nsensordata))
+    current = np.asarray(state0, dtype=float)
+    warm = d.qacc_warmstart.copy()
+    for a in range(0, K, chunk_steps):
+        b = min(a + chunk_steps, K)
+        st, se = rollout.rollout(m, d, current[None], ctrl[None, a:b], initial_warmstart=warm[None])
+        state[a:b], sens[a:b] = st[0], se[0]
+        current = st[0, -1]
+        warm = d.qacc_warmstart.copy()
+    return state, sens
+
+
+def _simulate_servo_rollout(robot: "DrawingRobot", t0: float, ctrl: np.ndarray) -> StepLog:
     m, d = robot.model, robot.data
     K = len(ctrl)
     spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
     state0 = np.empty(mujoco.mj_stateSize(m, spec))
     mujoco.mj_getState(m, d, state0, spec)
     wall0 = time.perf_counter()
-    state, sens = rollout.rollout(m, d, state0[None], ctrl[None])
+    state, sens = rollout_chunked(m, d, state0, ctrl, robot.rollout_chunk_steps)
     wall = time.perf_counter() - wall0
-    state, sens = state[0], sens[0]
     sim_t = t0 + np.arange(K) * robot.dt
     a = robot.sensor_adr
     sim_q = sens[:, a["q"]]

@@ -365,6 +365,10 @@ class DrawingRobot:
     #: servo drawings run open loop inside ``mujoco.rollout`` (False: the same steps from Python)
     use_rollout = True
 
+    #: steps per ``mujoco.rollout`` call (a Ctrl-C acts between calls: ~1 s of simulated time,
+    #: tens of milliseconds of wall time)
+    rollout_chunk_steps = 1000
+
     #: joint damping of the gravity-compensated arm during teaching (N m s/rad)
     teach_joint_damping = 2.0
 

@@ -158,3 +158,36 @@ def test_computed_torque_on_delayed_plant_is_stable_with_default_gains_not_with_
     bad = DrawingRobot(control="computed_torque", plant=plant, ct_natural_freq_rad_s=150.0).draw(path, 50.0)
     # it oscillates until the torques saturate at the iiwa's limits, and the pen chatters
     assert bad.max_torque_ratio > 0.99 and bad.contact_fraction < 0.95
+
+
+def test_rollout_in_chunks_is_bit_identical_and_interruptible(realistic):
+    """Issue 10/11: a Ctrl-C acts between rollout chunks, within ~1 s; chunking changes no bit."""
+    import _thread
+    import threading
+    import time
+
+    from sim.drawing import rollout_chunked
+
+    m, d = realistic.model, realistic.data
+    realistic.reset(realistic.q_centre)
+    spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    s0 = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, s0, spec)
+    ctrl = np.tile(realistic.q_centre, (3000, 1)) + 0.01 * np.sin(np.arange(3000) / 300.0)[:, None]
+    whole = rollout_chunked(m, d, s0, ctrl, 10**6)
+    realistic.reset(realistic.q_centre)
+    parts = rollout_chunked(m, d, s0, ctrl, 700)
+    assert np.array_equal(whole[0], parts[0]) and np.array_equal(whole[1], parts[1])
+
+    long_ctrl = np.tile(realistic.q_centre, (200_000, 1))  # 200 s of simulated time
+    realistic.reset(realistic.q_centre)
+    fired = []
+    timer = threading.Timer(0.3, lambda: (fired.append(time.perf_counter()), _thread.interrupt_main()))
+    t0 = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        rollout_chunked(m, d, s0, long_ctrl, realistic.rollout_chunk_steps)
+    stopped = time.perf_counter()
+    timer.join()
+    assert fired and stopped - fired[0] < 1.0
+    assert stopped - t0 < 0.3 + 1.0
