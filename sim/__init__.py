@@ -14,7 +14,7 @@ if "MUJOCO_GL" not in os.environ and ctypes.util.find_library("EGL"):
 
 from .drawing import DrawingResult  # noqa: E402
 from .errors import IKError, PathError, SimError, TorqueLimitError, UnstableSimulationError  # noqa: E402
-from .control import ControllerModel  # noqa: E402
+from .controller_model import ControllerModel  # noqa: E402
 from .plant import PLANT_PRESETS, Plant  # noqa: E402
 from .robot import DrawingRobot, GeomShape  # noqa: E402
 

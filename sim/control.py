@@ -23,26 +23,14 @@ from __future__ import annotations
 
 
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
-
 import mujoco
 import numpy as np
 import pinocchio as pin
 
+from .controller_model import NOMINAL_LOOP_DELAY_S, SERVO_FEEDFORWARDS, ControllerModel
 from .errors import SimError
 from .kinematics import N_JOINTS
-from .plant import (
-    FILE_PEN_FRICTION,
-    NOMINAL_ARMATURE,
-    NOMINAL_DAMPING,
-    NOMINAL_FRICTIONLOSS,
-    NOMINAL_PEN_FRICTION,
-    Plant,
-)
-
-if TYPE_CHECKING:
-    from .robot import DrawingRobot
+from .rig import Rig
 
 __all__ = [
     "SERVO_FEEDFORWARDS",
@@ -51,58 +39,17 @@ __all__ = [
     "pen_contact_torques",
     "calibrate_pen_force",
     "friction_torques",
+    "pen_force",
+    "loop_margins",
+    "NOMINAL_LOOP_DELAY_S",
 ]
 
-SERVO_FEEDFORWARDS = ("velocity", "inverse_dynamics", "contact")
 #: feed-forward torques are computed every this many simulation steps and interpolated
 FF_STRIDE = 5
 #: sliding speed (m/s) below which the expected friction fades out (tanh)
 FRICTION_SPEED_M_S = 0.002
 #: joint speed (rad/s) below which the compensated Coulomb joint friction fades out (tanh)
 JOINT_FRICTION_SPEED_RAD_S = 0.01
-#: the nominal loop delay the controller assumes (s), the realistic preset's (sim.plant)
-NOMINAL_LOOP_DELAY_S = 0.002
-
-
-@dataclass(frozen=True)
-class ControllerModel:
-    """What the controller believes about the plant besides the model files' rigid bodies.
-
-    ``compensates_gravity``: the controller adds gravity torques from its (Pinocchio) model,
-    because the plant has no free gravity compensation. ``armature_kg_m2``, ``damping_n_m_s``,
-    ``frictionloss_n_m``: the joint terms it feeds forward (7,). ``loop_delay_s``: the delay it
-    sends its set points ahead by. ``pen_friction``: the mu of its contact feed-forward.
-    """
-
-    compensates_gravity: bool = False
-    armature_kg_m2: tuple[float, ...] = (0.0,) * 7
-    damping_n_m_s: tuple[float, ...] = (0.0,) * 7
-    frictionloss_n_m: tuple[float, ...] = (0.0,) * 7
-    loop_delay_s: float = 0.0
-    pen_friction: float = FILE_PEN_FRICTION
-
-    @classmethod
-    def for_plant(cls, plant: Plant) -> "ControllerModel":
-        """The controller an engineer would set up for ``plant``: catalogue values, not the truth.
-
-        For each effect the plant has, the controller knows its nominal value (``sim.plant``'s
-        NOMINAL_* constants, the realistic preset), never the plant's sampled one; effects the
-        plant lacks it does not compensate. The ideal plant gets the ideal (today's) controller.
-        """
-        has = lambda v: any(x != 0.0 for x in v)  # noqa: E731
-        return cls(
-            compensates_gravity=not plant.sim_gravcomp,
-            armature_kg_m2=NOMINAL_ARMATURE if has(plant.armature_kg_m2) else (0.0,) * 7,
-            damping_n_m_s=NOMINAL_DAMPING if has(plant.damping_n_m_s) else (0.0,) * 7,
-            frictionloss_n_m=NOMINAL_FRICTIONLOSS if has(plant.frictionloss_n_m) else (0.0,) * 7,
-            loop_delay_s=NOMINAL_LOOP_DELAY_S if plant.loop_delay_steps > 0 else 0.0,
-            pen_friction=NOMINAL_PEN_FRICTION if plant.pen_friction != FILE_PEN_FRICTION else FILE_PEN_FRICTION,
-        )
-
-    def to_dict(self) -> dict:
-        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
-
-
 def friction_torques(cm: ControllerModel, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
     """Joint torques (K, 7) the controller feeds forward for armature, viscous and Coulomb friction.
 
@@ -118,7 +65,7 @@ def _interp_rows(idx: np.ndarray, values: np.ndarray, K: int) -> np.ndarray:
 
 
 def pen_contact_torques(
-    robot: "DrawingRobot", q_d: np.ndarray, qd_d: np.ndarray, pen_force_n: float
+    robot: "Rig", q_d: np.ndarray, qd_d: np.ndarray, pen_force_n: float
 ) -> np.ndarray:
     """Joint torques (K, 7) that hold the expected pen contact along the desired motion (see module doc)."""
     kin = robot.kin
@@ -146,7 +93,7 @@ def pen_contact_torques(
     return tau
 
 
-def servo_ctrl(robot: "DrawingRobot", q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray) -> np.ndarray:
+def servo_ctrl(robot: "Rig", q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray) -> np.ndarray:
     """Position-servo set points (K, 7) for the desired joint trajectory, with ``robot.servo_feedforward``."""
     mode = robot.servo_feedforward
     if mode not in SERVO_FEEDFORWARDS:
@@ -166,7 +113,7 @@ def servo_ctrl(robot: "DrawingRobot", q_d: np.ndarray, qd_d: np.ndarray, qdd_d: 
     if cm.compensates_gravity:
         tau += np.array([kin.gravity(q_d[k]) for k in idx])
     if mode == "contact":
-        tau += pen_contact_torques(robot, q_d[idx], qd_d[idx], robot.pen_force_n)
+        tau += pen_contact_torques(robot, q_d[idx], qd_d[idx], pen_force(robot))
     ctrl = ctrl + _interp_rows(idx, tau, K) / robot.kp
     # send the set points ahead by the delay the controller assumes
     lead = int(round(cm.loop_delay_s / robot.dt))
@@ -175,7 +122,14 @@ def servo_ctrl(robot: "DrawingRobot", q_d: np.ndarray, qd_d: np.ndarray, qdd_d: 
     return ctrl
 
 
-def calibrate_pen_force(robot: "DrawingRobot", iterations: int = 4, settle_s: float = 1.0) -> float:
+def pen_force(robot: "Rig") -> float:
+    """Steady pen force (N) at the plan's press depth, calibrated on first use and kept on the rig."""
+    if getattr(robot, "_pen_force_n", None) is None:
+        robot._pen_force_n = calibrate_pen_force(robot)
+    return robot._pen_force_n
+
+
+def calibrate_pen_force(robot: "Rig", iterations: int = 4, settle_s: float = 1.0) -> float:
     """Steady normal force (N) of the pen pressed at the drawing centre to the plan's depth.
 
     Fixed-point iteration: hold the pose with the contact feed-forward of the

@@ -16,7 +16,6 @@ import time
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -24,15 +23,14 @@ import pinocchio as pin
 from scipy.interpolate import CubicSpline
 
 from ._io import write_json_atomic, write_npz_atomic
-from .control import _interp_rows, friction_torques, pen_contact_torques, servo_ctrl
-from .plant import encoder_reading
+from .control import _interp_rows, friction_torques, pen_contact_torques, pen_force, servo_ctrl
 from .errors import PathError, SimError, TorqueLimitError, UnstableSimulationError
 from .kinematics import N_JOINTS
 from .metrics import distance_to_polyline, rms
+from .plant import encoder_reading
+from .rig import Rig
 from .trajectory import check_in_area, plan_pen_path, validate_path
 
-if TYPE_CHECKING:
-    from .robot import DrawingRobot
 
 __all__ = ["DrawingResult", "draw", "StepLog", "simulate_joint_trajectory", "check_step_state", "rollout_chunked"]
 
@@ -61,7 +59,7 @@ class StepLog:
     wall_s: float
 
 
-def check_step_state(robot: "DrawingRobot", k: int, t: float) -> None:
+def check_step_state(robot: "Rig", k: int, t: float) -> None:
     """Raise ``UnstableSimulationError`` if the live state (after step ``k``, time ``t``) is NaN or runs away."""
     d = robot.data
     qv = d.qvel[:N_JOINTS]
@@ -83,7 +81,7 @@ def check_step_state(robot: "DrawingRobot", k: int, t: float) -> None:
 
 
 def simulate_joint_trajectory(
-    robot: "DrawingRobot",
+    robot: "Rig",
     t0: float,
     q_d: np.ndarray,
     qd_d: np.ndarray,
@@ -140,7 +138,7 @@ def rollout_chunked(
     return state, sens
 
 
-def _simulate_servo_rollout(robot: "DrawingRobot", t0: float, ctrl: np.ndarray) -> StepLog:
+def _simulate_servo_rollout(robot: "Rig", t0: float, ctrl: np.ndarray) -> StepLog:
     m, d = robot.model, robot.data
     K = len(ctrl)
     spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
@@ -179,7 +177,7 @@ def _simulate_servo_rollout(robot: "DrawingRobot", t0: float, ctrl: np.ndarray) 
     )
 
 
-def _check_log(robot: "DrawingRobot", sim_t: np.ndarray, sim_q: np.ndarray, sim_qd: np.ndarray) -> None:
+def _check_log(robot: "Rig", sim_t: np.ndarray, sim_q: np.ndarray, sim_qd: np.ndarray) -> None:
     """Raise ``UnstableSimulationError`` at the first logged step with NaN, a runaway speed or a reset."""
     lim = RUNAWAY_SPEED_FACTOR * robot.kin.velocity_limit
     bad_nan = ~(np.all(np.isfinite(sim_q), axis=1) & np.all(np.isfinite(sim_qd), axis=1))
@@ -205,7 +203,7 @@ def _check_log(robot: "DrawingRobot", sim_t: np.ndarray, sim_q: np.ndarray, sim_
 
 
 def _simulate_stepwise(
-    robot: "DrawingRobot", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray
+    robot: "Rig", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray
 ) -> StepLog:
     m, d = robot.model, robot.data
     K = len(q_d)
@@ -241,7 +239,7 @@ def _simulate_stepwise(
             if robot.servo_feedforward == "contact":
                 stride = max(1, int(round(0.01 / dt)))
                 idx = np.unique(np.r_[np.arange(0, K, stride), K - 1])
-                tau_ff += _interp_rows(idx, pen_contact_torques(robot, q_r[idx], qd_r[idx], robot.pen_force_n), K)
+                tau_ff += _interp_rows(idx, pen_contact_torques(robot, q_r[idx], qd_r[idx], pen_force(robot)), K)
             alpha = dt / (VELOCITY_FILTER_S + dt)
             v_lag = int(round((VELOCITY_FILTER_S + 0.5 * dt) / dt))
             noise = (robot.encoder_rng.normal(0.0, plant.encoder_noise_rad, (K, N_JOINTS))
@@ -370,7 +368,7 @@ class DrawingResult:
         return npz, js
 
 
-def draw(robot: "DrawingRobot", path_xy: np.ndarray, rate_hz: float = 50.0) -> DrawingResult:
+def draw(robot: "Rig", path_xy: np.ndarray, rate_hz: float = 50.0) -> DrawingResult:
     """Draw ``path_xy`` (P, 2) m in the table's drawing frame, sampled at ``rate_hz`` (t = arange(P) / rate_hz).
 
     Raises ``PathError`` for a malformed path or one leaving the drawing area or
@@ -400,7 +398,7 @@ def draw(robot: "DrawingRobot", path_xy: np.ndarray, rate_hz: float = 50.0) -> D
             f"expected <= {robot.kin.velocity_limit[j]:.2f} rad/s. Slow the path down (lower speed or higher duration)."
         )
     if robot.servo_feedforward == "contact":
-        robot.pen_force_n  # calibrate before the state is set up for this drawing
+        pen_force(robot)  # calibrate before the state is set up for this drawing
     robot.reset(q_plan[0])
     log = simulate_joint_trajectory(robot, float(t_cmd[0]), q_d, qd_d, qdd_d, use_rollout=robot.use_rollout)
 

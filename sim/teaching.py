@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -33,10 +33,9 @@ from .errors import PathError, SimError
 from .kinematics import N_JOINTS
 from .metrics import distance_to_polyline
 from .plant import encoder_reading
+from .rig import Rig
 from .trajectory import check_in_area, validate_path
 
-if TYPE_CHECKING:
-    from .robot import DrawingRobot
 
 __all__ = ["HandModel", "TeachingRecord", "hand_trajectory", "teach", "estimate_lag_s"]
 
@@ -135,7 +134,7 @@ def estimate_lag_s(t: np.ndarray, y: np.ndarray, intended: CubicSpline, max_lag_
 
 
 def teach(
-    robot: "DrawingRobot",
+    robot: "Rig",
     hand_xy: np.ndarray,
     rate_hz: float = 50.0,
     seed: int | None = None,
@@ -271,7 +270,7 @@ def _moving_average(y: np.ndarray, n: int) -> np.ndarray:
 
 
 def teach_partial(
-    robot: "DrawingRobot",
+    robot: "Rig",
     hand_xy: np.ndarray,
     on_path_xy: np.ndarray,
     rate_hz: float = 50.0,
