@@ -106,12 +106,18 @@ def servo_ctrl(robot: "Rig", q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarra
     stride = max(1, int(round(FF_STRIDE * 0.002 / robot.dt)))  # every 10 ms
     idx = np.unique(np.r_[np.arange(0, K, stride), K - 1])
     kin = robot.kin
-    tau = np.zeros((len(idx), N_JOINTS))
+    for name, a in (("q_d", q_d), ("qd_d", qd_d), ("qdd_d", qdd_d)):
+        if not np.all(np.isfinite(a[idx])):
+            raise SimError(f"{name} must be finite; got NaN or inf")
+    mdl, dat = kin.model, kin.data
     if mode != "velocity":
-        tau += np.array([kin.inverse_dynamics(q_d[k], qd_d[k], qdd_d[k]) - kin.gravity(q_d[k]) for k in idx])
+        # RNEA of the desired motion; its gravity part only where the simulator does not compensate it
+        tau = np.array([pin.rnea(mdl, dat, q_d[k], qd_d[k], qdd_d[k]).copy() for k in idx])
+        if not cm.compensates_gravity:
+            tau -= np.array([pin.computeGeneralizedGravity(mdl, dat, q_d[k]).copy() for k in idx])
         tau += friction_torques(cm, qd_d[idx], qdd_d[idx])
-    if cm.compensates_gravity:
-        tau += np.array([kin.gravity(q_d[k]) for k in idx])
+    else:
+        tau = np.array([pin.computeGeneralizedGravity(mdl, dat, q_d[k]).copy() for k in idx])
     if mode == "contact":
         tau += pen_contact_torques(robot, q_d[idx], qd_d[idx], pen_force(robot))
     ctrl = ctrl + _interp_rows(idx, tau, K) / robot.kp

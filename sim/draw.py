@@ -42,13 +42,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", required=True, help="output directory")
     ap.add_argument("--rate", type=float, default=50.0, help="sample rate of PATH in Hz (default 50)")
     ap.add_argument("--control", choices=("servo", "computed_torque"), default="servo")
+    ap.add_argument("--plant", choices=("ideal", "realistic"), default="ideal",
+                    help="simulated arm: today's ideal world or the realistic plant of sim.plant (default ideal)")
     ap.add_argument("--png", action="store_true", help="also render DIR/scene.png (needs EGL/OSMesa)")
     args = ap.parse_args(argv)
     try:
         path_xy = _load_path(args.path)
         from .robot import DrawingRobot
 
-        robot = DrawingRobot(control=args.control)
+        robot = DrawingRobot(control=args.control, plant=args.plant)
         res = robot.draw(path_xy, rate_hz=args.rate)
         npz, js = res.save(args.out)
         print(js.read_text().rstrip())

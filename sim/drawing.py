@@ -333,6 +333,8 @@ class DrawingResult:
     rate_hz: float
     torque_limit_exceeded: bool = False
     notes: list[str] = field(default_factory=list)
+    plant: dict = field(default_factory=dict)  # the simulated plant, ``sim.plant.Plant.to_dict()``
+    controller_model: dict = field(default_factory=dict)  # the controller's beliefs (``ControllerModel.to_dict()``)
 
     def metrics(self) -> dict[str, float | str | bool | list[str]]:
         """The scalar summary written to ``drawing.json``."""
@@ -350,6 +352,8 @@ class DrawingResult:
             "n_commanded": int(len(self.commanded)),
             "n_drawn": int(len(self.drawn)),
             "notes": list(self.notes),
+            "plant": dict(self.plant),
+            "controller_model": dict(self.controller_model),
         }
 
     def save(self, out_dir: str | os.PathLike[str]) -> tuple[Path, Path]:
@@ -460,4 +464,6 @@ def draw(robot: "Rig", path_xy: np.ndarray, rate_hz: float = 50.0) -> DrawingRes
         rate_hz=rate_hz,
         torque_limit_exceeded=exceeded,
         notes=notes,
+        plant=robot.plant.to_dict(),
+        controller_model=robot.controller_model.to_dict(),
     )

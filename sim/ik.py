@@ -29,6 +29,8 @@ __all__ = ["IKOptions", "IKSolution", "solve_pose", "solve_path"]
 
 
 _EYE6 = np.eye(6)
+_EYE3 = np.eye(3)
+_ORTHO_TOL = 1e-9 + 1e-5 * _EYE3  # np.allclose's atol + rtol |b| against the identity
 # columns of J kept for each of the 7 cofactors of the generalised cross product
 _COFACTOR_COLS = np.array([[c for c in range(N_JOINTS) if c != i] for i in range(N_JOINTS)])
 _COFACTOR_SIGNS = (-1.0) ** np.arange(N_JOINTS)
@@ -97,7 +99,8 @@ def solve_pose(
         target = base_T_target
     else:
         T = np.asarray(base_T_target, dtype=float)
-        if T.shape != (4, 4) or not np.all(np.isfinite(T)) or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-9):
+        # orthonormal rotation: the tolerance of np.allclose(R R^T, I, atol=1e-9), computed without its overhead
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)) or np.any(np.abs(T[:3, :3] @ T[:3, :3].T - _EYE3) > _ORTHO_TOL):
             raise SimError(f"base_T_target must be a finite 4x4 rigid transform (orthonormal rotation); got shape {T.shape}")
         target = pin.SE3(T[:3, :3].copy(), T[:3, 3].copy())
     q = np.array(q_init, dtype=float)

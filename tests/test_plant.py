@@ -191,3 +191,33 @@ def test_rollout_in_chunks_is_bit_identical_and_interruptible(realistic):
     timer.join()
     assert fired and stopped - fired[0] < 1.0
     assert stopped - t0 < 0.3 + 1.0
+
+
+def test_controller_believes_catalogue_values_not_the_sampled_truth():
+    plant = Plant.sample(np.random.default_rng(11))
+    cm = ControllerModel.for_plant(plant)
+    from sim.plant import NOMINAL_FRICTIONLOSS
+
+    assert cm.compensates_gravity and cm.frictionloss_n_m == NOMINAL_FRICTIONLOSS != plant.frictionloss_n_m
+    only_table = Plant().replace(name="table only", table_dz_m=0.002)
+    cm_t = ControllerModel.for_plant(only_table)
+    assert not cm_t.compensates_gravity and cm_t.frictionloss_n_m == (0.0,) * 7 and cm_t.loop_delay_s == 0.0
+
+
+def test_drawing_records_plant_and_controller(realistic, tmp_path):
+    res = realistic.draw(0.5 * _eight(4.0), rate_hz=50.0)
+    m = res.metrics()
+    assert Plant.from_dict(m["plant"]) == realistic.plant
+    assert m["controller_model"]["compensates_gravity"] is True
+    _, js = res.save(tmp_path / "d")
+    assert json.loads(js.read_text())["plant"]["name"] == "realistic"
+
+
+def test_teaching_on_realistic_plant_holds_the_arm_and_records_quantised_encoders(realistic):
+    from sim.teaching import teach
+
+    rec = teach(realistic, 0.5 * _eight(4.0), 50.0, seed=0)
+    assert rec.contact_fraction >= 0.99 and rec.rms_distance_mm < 3.0
+    q = rec.q
+    quantum = realistic.plant.encoder_resolution_rad
+    assert np.allclose(np.round(q / quantum) * quantum, q, atol=1e-12, rtol=0)

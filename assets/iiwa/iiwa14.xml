@@ -3,6 +3,25 @@
   (kinematics, joint limits, torque and speed limits, masses, centres of mass,
   principal inertias). Primitive geoms only; no meshes.
 
+  Sources of the numbers:
+  - Kinematics (link offsets 0.1575/0.2025/0.2045/0.2155/0.1845/0.2155/0.081 m,
+    flange at 0.045 m), joint ranges, torque limits (320/320/176/176/110/40/40 N m)
+    and speed limits: KUKA's LBR iiwa data sheet, as also written in Drake's
+    iiwa14 URDF (RobotLocomotion/drake, manipulation/models/iiwa_description/urdf/
+    iiwa14_no_collision.urdf, <limit effort velocity lower upper>).
+  - Masses, centres of mass and principal inertias of base and links 1-7: Drake's
+    iiwa14 URDF <inertial> blocks (masses 5, 5.76, 6.35, 3.5, 3.5, 3.5, 1.8, 1.2 kg),
+    which MuJoCo Menagerie's kuka_iiwa_14 model inherits (it is derived from Drake's
+    iiwa14_spheres_dense_collision.urdf). These are not KUKA's identified values: the
+    URDF's own comments list KUKA CAD masses that differ (e.g. link 5 1.69 kg, link 7
+    0.31 kg). Principal inertias are written in this file's link frames (links 2, 4, 6
+    carry their small inertia along the link's long axis).
+  - Servo gains kp 2000, kv 200: values commonly used for this arm in MuJoCo (an
+    estimate, not KUKA's); the realistic plant replaces kv by a damping ratio of 1
+    (sim/rig.py).
+  - Joint friction, armature, damping, delay, encoder, calibration and table errors
+    are not in this file: the plant (sim/plant.py) adds them, with their sources.
+
   This robot-only file is the single source of truth for the arm's kinematics:
   MuJoCo loads it through dm_control's PyMJCF (sim/scene.py) and Pinocchio
   loads it with pin.buildModelFromMJCF (sim/kinematics.py).
