@@ -119,3 +119,105 @@ def test_realistic_eight_is_drawn_within_a_millimetre(realistic):
     assert res.contact_fraction >= 0.99
     assert res.drawn_rms_mm <= 1.0
     assert np.all(np.isfinite(res.sim_q))
+
+
+def test_loop_margins_match_the_textbook_pd():
+    """PD on a unit inertia, no delay, continuous: crossover 2.058 omega, phase margin 76.3 deg."""
+    from sim.control import loop_margins
+
+    w = 100.0
+    m = loop_margins(w * w, 2 * w, 1.0, 0.0, 1e-9)
+    assert m["crossover_rad_s"] == pytest.approx(w * np.sqrt(2 + np.sqrt(5)), rel=1e-3)
+    assert m["phase_margin_deg"] == pytest.approx(np.degrees(np.arctan(2 * np.sqrt(2 + np.sqrt(5)))), abs=0.05)
+    # a delay eats phase at the crossover: tau * wc radians
+    d = loop_margins(w * w, 2 * w, 1.0, 0.002, 1e-9)
+    assert m["phase_margin_deg"] - d["phase_margin_deg"] == pytest.approx(np.degrees(0.002 * m["crossover_rad_s"]), abs=0.05)
+    with pytest.raises(SimError):
+        loop_margins(-1.0, 1.0, 1.0, 0.0, 0.001)
+
+
+def test_realistic_computed_torque_gains_keep_margin_with_the_delay():
+    from sim.control import loop_margins
+    from sim.drawing import VELOCITY_FILTER_S
+    from sim.robot import CT_OMEGA_REALISTIC
+
+    w = CT_OMEGA_REALISTIC
+    nominal = loop_margins(w * w, 2 * w, 1.0, 0.002, 0.001, VELOCITY_FILTER_S)
+    worst = loop_margins(w * w, 2 * w, 1.0, 0.004, 0.001, VELOCITY_FILTER_S)
+    assert nominal["phase_margin_deg"] >= 45.0 and worst["phase_margin_deg"] >= 30.0
+    # today's omega = 150 rad/s would be unstable with 4 ms of delay
+    assert loop_margins(150.0**2, 300.0, 1.0, 0.004, 0.001, VELOCITY_FILTER_S)["phase_margin_deg"] < 0.0
+
+
+def test_computed_torque_on_delayed_plant_is_stable_with_default_gains_not_with_todays():
+    """The margin computed above, seen in the simulation: 4 ms of delay on a short eight."""
+    path = 0.5 * _eight(4.0)
+    plant = Plant.preset("realistic").replace(loop_delay_steps=4)
+    ok = DrawingRobot(control="computed_torque", plant=plant).draw(path, 50.0)
+    assert ok.contact_fraction >= 0.99 and ok.drawn_rms_mm < 1.5 and ok.max_torque_ratio < 0.5
+    bad = DrawingRobot(control="computed_torque", plant=plant, ct_natural_freq_rad_s=150.0).draw(path, 50.0)
+    # it oscillates until the torques saturate at the iiwa's limits, and the pen chatters
+    assert bad.max_torque_ratio > 0.99 and bad.contact_fraction < 0.95
+
+
+def test_rollout_in_chunks_is_bit_identical_and_interruptible(realistic):
+    """Issue 10/11: a Ctrl-C acts between rollout chunks, within ~1 s; chunking changes no bit."""
+    import _thread
+    import threading
+    import time
+
+    from sim.drawing import rollout_chunked
+
+    m, d = realistic.model, realistic.data
+    realistic.reset(realistic.q_centre)
+    spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    s0 = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, s0, spec)
+    ctrl = np.tile(realistic.q_centre, (3000, 1)) + 0.01 * np.sin(np.arange(3000) / 300.0)[:, None]
+    whole = rollout_chunked(m, d, s0, ctrl, 10**6)
+    realistic.reset(realistic.q_centre)
+    parts = rollout_chunked(m, d, s0, ctrl, 700)
+    assert np.array_equal(whole[0], parts[0]) and np.array_equal(whole[1], parts[1])
+
+    long_ctrl = np.tile(realistic.q_centre, (200_000, 1))  # 200 s of simulated time
+    realistic.reset(realistic.q_centre)
+    fired = []
+    timer = threading.Timer(0.3, lambda: (fired.append(time.perf_counter()), _thread.interrupt_main()))
+    t0 = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        rollout_chunked(m, d, s0, long_ctrl, realistic.rollout_chunk_steps)
+    stopped = time.perf_counter()
+    timer.join()
+    assert fired and stopped - fired[0] < 1.0
+    assert stopped - t0 < 0.3 + 1.0
+
+
+def test_controller_believes_catalogue_values_not_the_sampled_truth():
+    plant = Plant.sample(np.random.default_rng(11))
+    cm = ControllerModel.for_plant(plant)
+    from sim.plant import NOMINAL_FRICTIONLOSS
+
+    assert cm.compensates_gravity and cm.frictionloss_n_m == NOMINAL_FRICTIONLOSS != plant.frictionloss_n_m
+    only_table = Plant().replace(name="table only", table_dz_m=0.002)
+    cm_t = ControllerModel.for_plant(only_table)
+    assert not cm_t.compensates_gravity and cm_t.frictionloss_n_m == (0.0,) * 7 and cm_t.loop_delay_s == 0.0
+
+
+def test_drawing_records_plant_and_controller(realistic, tmp_path):
+    res = realistic.draw(0.5 * _eight(4.0), rate_hz=50.0)
+    m = res.metrics()
+    assert Plant.from_dict(m["plant"]) == realistic.plant
+    assert m["controller_model"]["compensates_gravity"] is True
+    _, js = res.save(tmp_path / "d")
+    assert json.loads(js.read_text())["plant"]["name"] == "realistic"
+
+
+def test_teaching_on_realistic_plant_holds_the_arm_and_records_quantised_encoders(realistic):
+    from sim.teaching import teach
+
+    rec = teach(realistic, 0.5 * _eight(4.0), 50.0, seed=0)
+    assert rec.contact_fraction >= 0.99 and rec.rms_distance_mm < 3.0
+    q = rec.q
+    quantum = realistic.plant.encoder_resolution_rad
+    assert np.allclose(np.round(q / quantum) * quantum, q, atol=1e-12, rtol=0)
