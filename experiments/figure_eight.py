@@ -44,14 +44,28 @@ LABELS = {"dmpplus_update": "DMP+ update (Alg. 1)", "dmpplus_batch": "DMP+ batch
 OUTPUTS = ("metrics.json", "paths.npz", "figure_eight.rrd", "fig4_demonstrations.png", "fig5_reproductions.png")
 
 
+#: adaptations the pipeline knows: which lobe the person redraws (see ``intended_partial``)
+LOBES = ("right", "left")
+#: plants the command line offers (``sim.plant`` presets)
+PLANTS = ("realistic", "ideal")
+
+
 @dataclass(frozen=True)
 class Config:
-    """Everything that defines a run; stored in ``metrics.json``."""
+    """Everything that defines a run; stored in ``metrics.json``.
+
+    The person: ``seed`` (teaching noise), ``hand_lag_s`` and ``hand_tremor_rms_m`` (see
+    ``sim.teaching.HandModel``), ``duration_s`` (how fast the eight is drawn) and
+    ``partial_slowdown`` (how much slower the partial demonstration is drawn). The adaptation:
+    ``lobe`` and ``lobe_scale``. The robot: ``plant`` (a ``sim.plant`` preset; its variation is
+    drawn from ``seed``) and ``control``.
+    """
 
     duration_s: float = 10.0
     rate_hz: float = 50.0
     width_m: float = 0.20
     height_m: float = 0.10
+    lobe: str = "right"
     lobe_scale: float = 0.6
     #: eq. (10) threshold on dmpplus.mse (m^2, averaged over x and y): 2.5e-8 m^2 is 0.22 mm RMS distance.
     phi_m2: float = 2.5e-8
@@ -59,10 +73,28 @@ class Config:
     #: the partial demonstration is drawn this much slower than the lobe was first drawn
     partial_slowdown: float = 1.25
     seed: int = 0
+    #: the simulated hand's lag and tremor (sim.teaching.HandModel's defaults)
+    hand_lag_s: float = 0.10
+    hand_tremor_rms_m: float = 0.0003
     #: computed torque (Pinocchio RNEA) tracks the pen path to ~0.12 mm; the servo mode to ~0.57 mm
     control: str = "computed_torque"
+    plant: str = "realistic"
     frame_rate_hz: float = 25.0
     record: bool = True
+
+    def __post_init__(self) -> None:
+        if self.lobe not in LOBES:
+            raise ExperimentError(f"lobe must be one of {LOBES}; got {self.lobe!r}")
+        if not (np.isfinite(self.lobe_scale) and 0.3 <= self.lobe_scale <= 1.4):
+            raise ExperimentError(f"lobe_scale must be in [0.3, 1.4] (the lobe stays drawable); got {self.lobe_scale}")
+        if not (np.isfinite(self.duration_s) and 4.0 <= self.duration_s <= 30.0):
+            raise ExperimentError(f"duration_s must be in [4, 30] s; got {self.duration_s}")
+        if not (np.isfinite(self.partial_slowdown) and 0.5 <= self.partial_slowdown <= 3.0):
+            raise ExperimentError(f"partial_slowdown must be in [0.5, 3]; got {self.partial_slowdown}")
+        if not (isinstance(self.seed, (int, np.integer)) and self.seed >= 0):
+            raise ExperimentError(f"seed must be an integer >= 0; got {self.seed!r}")
+        if not (np.isfinite(self.phi_m2) and self.phi_m2 > 0):
+            raise ExperimentError(f"phi_m2 must be a positive number; got {self.phi_m2}")
 
 
 # ---------------------------------------------------------------- the person's intended paths
@@ -86,17 +118,38 @@ def intended_demonstration(cfg: Config) -> tuple[np.ndarray, np.ndarray]:
     return t, _eight(u, cfg.width_m, cfg.height_m)
 
 
+#: progress window [u_a, u_b] of the partial demonstration for each lobe
+PARTIAL_WINDOW = {"right": (0.2, 0.8), "left": (0.7, 1.0)}
+
+
+def _modified(u: np.ndarray, cfg: Config) -> np.ndarray:
+    """The person's modified eight at progress ``u`` (P, 2).
+
+    ``"right"``: the right lobe (u in [0.25, 0.75], inside the movement) scaled by ``lobe_scale``
+    about the crossing point. ``"left"``: the closing half of the left lobe (u in [0.75, 1], the
+    segment that ends the movement) with its height scaled by ``lobe_scale``; the width is kept so
+    that the redrawn segment still ends at the eight's end point, as a partial demonstration must
+    (``sim.teaching.teach_partial``). Both blend in with a minimum-jerk ramp over 0.1 of progress
+    around the crossing point.
+    """
+    path = _eight(u, cfg.width_m, cfg.height_m)
+    if cfg.lobe == "right":
+        return path * _lobe_scale(u, cfg.lobe_scale)[:, None]
+    up = minimum_jerk_profile(np.clip((u - 0.7) / 0.1, 0.0, 1.0))
+    path[:, 1] *= 1.0 - (1.0 - cfg.lobe_scale) * up
+    return path
+
+
 def intended_partial(cfg: Config) -> tuple[np.ndarray, np.ndarray]:
-    """The person's intended partial demonstration: progress 0.2..0.8 with the right lobe scaled, on its own clock."""
-    # times of the original demonstration at which the progress is 0.2 and 0.8
+    """The person's intended partial demonstration over ``PARTIAL_WINDOW[cfg.lobe]``, on its own clock."""
+    # times of the original demonstration at which the progress reaches the window's ends
     tt = np.linspace(0.0, 1.0, 100001)
     prog = minimum_jerk_profile(tt)
-    t_a, t_b = np.interp([0.2, 0.8], prog, tt) * cfg.duration_s
+    t_a, t_b = np.interp(PARTIAL_WINDOW[cfg.lobe], prog, tt) * cfg.duration_s
     n = int(round((t_b - t_a) * cfg.partial_slowdown * cfg.rate_hz)) + 1
     t_own = np.arange(n) / cfg.rate_hz
     u = minimum_jerk_profile(t_a / cfg.duration_s + (t_own / t_own[-1]) * (t_b - t_a) / cfg.duration_s)
-    path = _eight(u, cfg.width_m, cfg.height_m) * _lobe_scale(u, cfg.lobe_scale)[:, None]
-    return t_own, path
+    return t_own, _modified(u, cfg)
 
 
 # ---------------------------------------------------------------- measures
@@ -172,20 +225,60 @@ class _Phase:
         return False
 
 
-def run(cfg: Config, progress: bool = True) -> Results:
-    """Learning, adaptation and production; returns everything measured (no files written)."""
+def make_plant(cfg: Config):
+    """The ``sim.plant.Plant`` of a run: the ``cfg.plant`` preset, its variation drawn from ``cfg.seed``.
+
+    ``"ideal"`` is the idealised world (no variation to draw).
+    """
+    from sim.plant import Plant
+
+    plant = Plant.preset(cfg.plant)
+    if cfg.plant == "ideal":
+        return plant
+    return plant.sample(np.random.default_rng([cfg.seed, 0x91A47]))
+
+
+def make_robot(cfg: Config, plant=None):
+    """The simulated iiwa of a run: ``cfg.control`` on ``plant`` (default ``make_plant(cfg)``)."""
+    from sim import DrawingRobot
+
+    try:  # TEMPORARY until sim.plant lands (branch realistic)
+        import sim.plant  # noqa: F401
+    except ImportError:
+        if cfg.plant != "ideal":
+            raise ExperimentError("sim.plant is not available yet; use plant='ideal'") from None
+        return DrawingRobot(control=cfg.control, seed=cfg.seed)
+    return DrawingRobot(control=cfg.control, plant=make_plant(cfg) if plant is None else plant, seed=cfg.seed)
+
+
+def hand_model(cfg: Config):
+    """The simulated person's hand (``sim.teaching.HandModel``) with the run's lag and tremor."""
+    from sim.teaching import HandModel
+
+    return HandModel(lag_s=cfg.hand_lag_s, tremor_rms_m=cfg.hand_tremor_rms_m)
+
+
+def pipeline(robot, cfg: Config, progress: bool = False, bar=None) -> Results:
+    """Learning -> adaptation -> production of ``cfg`` on an existing ``robot``; no files written.
+
+    ``robot`` is a ``sim.DrawingRobot`` (its plant and controller are the caller's choice);
+    ``cfg`` gives the person (seed, hand, speed) and the adaptation (lobe, scale). Raises
+    ``ExperimentError`` naming the phase that failed. Used by the main job
+    (``run``), ``experiments.realism`` and ``experiments.robustness``.
+    """
     from tqdm import tqdm
 
-    from sim import DrawingRobot
     from sim.teaching import teach, teach_partial
 
     res = Results(cfg)
-    res.bar = bar = tqdm(total=5 + len(METHODS), desc="figure eight", unit="step", disable=not progress, leave=False)
+    if bar is None:
+        bar = tqdm(total=3 + len(METHODS), desc="figure eight", unit="step", disable=not progress, leave=False)
+    res.bar = bar
+    hand = hand_model(cfg)
     with _Phase("learning", res):
-        robot = DrawingRobot(control=cfg.control, seed=cfg.seed)
         bar.set_postfix_str("teaching the eight")
-        _, hand = intended_demonstration(cfg)
-        res.learning = teach(robot, hand, cfg.rate_hz, seed=cfg.seed)
+        _, hand_path = intended_demonstration(cfg)
+        res.learning = teach(robot, hand_path, cfg.rate_hz, seed=cfg.seed, hand=hand)
         res.demo_t, res.demo = res.learning.t, res.learning.y
         bar.update()
         bar.set_postfix_str("choosing N (eq. 10)")
@@ -193,9 +286,9 @@ def run(cfg: Config, progress: bool = True) -> Results:
         res.n_kernels, res.mse_by_n, res.original_model = sel.n_kernels, sel.mse_by_n, sel.model
         bar.update()
     with _Phase("adaptation", res):
-        bar.set_postfix_str("teaching the smaller right lobe")
+        bar.set_postfix_str(f"teaching the {cfg.lobe} lobe at {cfg.lobe_scale:.0%}")
         t_own, hand_partial = intended_partial(cfg)
-        res.adaptation = teach_partial(robot, hand_partial, res.demo, cfg.rate_hz, seed=cfg.seed + 1)
+        res.adaptation = teach_partial(robot, hand_partial, res.demo, cfg.rate_hz, seed=cfg.seed + 1, hand=hand)
         res.partial_t, res.partial = res.adaptation.t, res.adaptation.y
         model = res.original_model
         t_mov = model.align(res.partial_t, res.partial)
@@ -220,6 +313,29 @@ def run(cfg: Config, progress: bool = True) -> Results:
             bar.update()
     res.robot = robot
     return res
+
+
+def run(cfg: Config, progress: bool = True) -> Results:
+    """The main job's learning, adaptation and production on ``make_robot(cfg)``; returns everything measured."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=5 + len(METHODS), desc="figure eight", unit="step", disable=not progress, leave=False)
+    res = Results(cfg)
+    res.bar = bar
+    with _Phase("robot", res):
+        bar.set_postfix_str(f"building the iiwa on the {cfg.plant} plant")
+        robot = make_robot(cfg)
+        bar.update()
+    phase_time = res.phase_time_s
+    res = pipeline(robot, cfg, bar=bar)
+    res.phase_time_s = phase_time | res.phase_time_s
+    return res
+
+
+def plant_record(robot) -> dict:
+    """The plant parameters a drawing ran on (``Plant.to_dict()``), for metrics.json."""
+    plant = getattr(robot, "plant", None)
+    return {"name": "ideal"} if plant is None else plant.to_dict()
 
 
 def metrics_dict(res: Results, runtime_s: float) -> dict:
@@ -253,6 +369,7 @@ def metrics_dict(res: Results, runtime_s: float) -> dict:
         "mse_units": "m^2: eq. (10) as dmpplus.mse, squared error to the adapted demonstration averaged over "
         "its samples and over x, y (the units of phi); *_rms_mm is the RMS Euclidean distance",
         "teaching": {"learning": res.learning.metrics(), "adaptation": res.adaptation.metrics()},
+        "plant": plant_record(res.robot),
         "phase_time_s": res.phase_time_s,
         "runtime_s": runtime_s,
         "config": asdict(res.cfg),
@@ -277,7 +394,7 @@ def figures(res: Results, metrics: dict, out: Path) -> None:
     col = _colors()
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.6))
     ax[0].plot(mm * res.demo[:, 0], mm * res.demo[:, 1], "k", lw=1.5, label="original demonstration")
-    ax[0].plot(mm * res.partial[:, 0], mm * res.partial[:, 1], color="C1", lw=2, label="partial demonstration (right lobe at 60 %)")
+    ax[0].plot(mm * res.partial[:, 0], mm * res.partial[:, 1], color="C1", lw=2, label=f"partial demonstration ({res.cfg.lobe} lobe at {res.cfg.lobe_scale:.0%})")
     ax[0].set(xlabel="x [mm]", ylabel="y [mm]", title="Fig. 4a: kinesthetic demonstrations (50 Hz encoders)", aspect="equal")
     ax[1].plot(mm * res.demo[:, 0], mm * res.demo[:, 1], "k:", lw=1, label="original")
     ax[1].plot(mm * res.adapted[:, 0], mm * res.adapted[:, 1], color="C2", lw=1.5, label="adapted (segment replaced)")
@@ -306,7 +423,8 @@ def figures(res: Results, metrics: dict, out: Path) -> None:
     for name in METHODS:
         d = res.drawings[name]
         a.plot(mm * d.drawn[:, 0], mm * d.drawn[:, 1], color=col[name], lw=1, label=LABELS[name])
-    a.set(xlim=(-35, 65), ylim=(-40, 40), title="zoom: the redrawn lobe and its joins", xlabel="x [mm]", aspect="equal")
+    zoom_x = (-35, 65) if res.cfg.lobe == "right" else (-110, 10)
+    a.set(xlim=zoom_x, ylim=(-40, 40), title="zoom: the redrawn lobe and its joins", xlabel="x [mm]", aspect="equal")
     a.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=1, fontsize=8, frameon=False)
     a = fig.add_subplot(gs[1, :2])
     for name in METHODS:
@@ -424,6 +542,8 @@ def main(argv=None) -> int:
     p.add_argument("--phi", type=float, default=Config.phi_m2, help="eq. (10) threshold in m^2 (default %(default)s)")
     p.add_argument("--control", choices=("servo", "computed_torque"), default=Config.control,
                    help="arm control during production and teaching (default %(default)s)")
+    p.add_argument("--plant", choices=PLANTS, default=Config.plant,
+                   help="simulated plant: 'realistic' (its variation drawn from --seed) or 'ideal' (default %(default)s)")
     p.add_argument("--no-recording", action="store_true", help="skip the Rerun recording")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--save-baseline", metavar="FILE", help="also write the CI regression baseline (drawn-path MSE per method) to FILE")
@@ -440,7 +560,7 @@ def main(argv=None) -> int:
         out = prepare_out_dir(args.out, args.overwrite)
         for name in OUTPUTS:  # never leave an older run's file beside this run's
             (out / name).unlink(missing_ok=True)
-        cfg = Config(seed=args.seed, phi_m2=args.phi, control=args.control, record=not args.no_recording)
+        cfg = Config(seed=args.seed, phi_m2=args.phi, control=args.control, plant=args.plant, record=not args.no_recording)
         res = run(cfg, progress=not args.quiet)
         with _Phase("outputs", res):
             res.bar.set_postfix_str("figures, paths, recording")
