@@ -225,17 +225,20 @@ class _Phase:
         return False
 
 
-def make_plant(cfg: Config):
-    """The ``sim.plant.Plant`` of a run: the ``cfg.plant`` preset, its variation drawn from ``cfg.seed``.
+def sample_plant(name: str, rng: np.random.Generator):
+    """A ``sim.plant.Plant``: the preset ``name``, with a plausible variation drawn from ``rng``.
 
-    ``"ideal"`` is the idealised world (no variation to draw).
+    ``"ideal"`` is the idealised world and has no variation to draw.
     """
     from sim.plant import Plant
 
-    plant = Plant.preset(cfg.plant)
-    if cfg.plant == "ideal":
-        return plant
-    return plant.sample(np.random.default_rng([cfg.seed, 0x91A47]))
+    plant = Plant.preset(name)
+    return plant if name == "ideal" else plant.sample(rng)
+
+
+def make_plant(cfg: Config):
+    """The plant of the main job: ``cfg.plant``, its variation fixed by ``cfg.seed``."""
+    return sample_plant(cfg.plant, np.random.default_rng([cfg.seed, 0x91A47]))
 
 
 def make_robot(cfg: Config, plant=None):
@@ -449,6 +452,32 @@ def figures(res: Results, metrics: dict, out: Path) -> None:
     save_figure(fig, out / "fig5_reproductions.png")
 
 
+def record_run(res: Results, path) -> None:
+    """The Rerun recording of a pipeline run (teaching, adaptation, the three productions) at ``path``."""
+    from .recording import write_recording
+
+    x_demo, f_demo = res.original_model.forcing_targets(res.demo_t, res.adapted)
+    t_f = res.demo_t[: x_demo.shape[0]]
+    forcing = {"target_adapted": (t_f, f_demo)}
+    for name in METHODS:
+        forcing[name] = (t_f, res.models[name].forcing_term(x_demo))
+    write_recording(
+        path,
+        robot=res.robot,
+        learning=res.learning,
+        adaptation=res.adaptation,
+        demo_t=res.demo_t,
+        demo=res.demo,
+        adapted_t=res.demo_t,
+        adapted=res.adapted,
+        productions=res.drawings,
+        rollouts=res.rollouts,
+        forcing=forcing,
+        updated_window_s=(float(res.partial_on_movement_t[0]), float(res.partial_on_movement_t[-1])),
+        frame_rate_hz=res.cfg.frame_rate_hz,
+    )
+
+
 def write_outputs(res: Results, out: Path, t_start: float) -> dict:
     """Measure everything first (so a bad drawing fails before any file is written), then write."""
     metrics = metrics_dict(res, 0.0)
@@ -470,28 +499,7 @@ def write_outputs(res: Results, out: Path, t_start: float) -> dict:
         arrays[f"{name}_force_n"] = d.force_n
     write_npz(out / "paths.npz", **arrays)
     if res.cfg.record:
-        from .recording import write_recording
-
-        x_demo, f_demo = res.original_model.forcing_targets(res.demo_t, res.adapted)
-        t_f = res.demo_t[: x_demo.shape[0]]
-        forcing = {"target_adapted": (t_f, f_demo)}
-        for name in METHODS:
-            forcing[name] = (t_f, res.models[name].forcing_term(x_demo))
-        write_recording(
-            out / "figure_eight.rrd",
-            robot=res.robot,
-            learning=res.learning,
-            adaptation=res.adaptation,
-            demo_t=res.demo_t,
-            demo=res.demo,
-            adapted_t=res.demo_t,
-            adapted=res.adapted,
-            productions=res.drawings,
-            rollouts=res.rollouts,
-            forcing=forcing,
-            updated_window_s=(float(res.partial_on_movement_t[0]), float(res.partial_on_movement_t[-1])),
-            frame_rate_hz=res.cfg.frame_rate_hz,
-        )
+        record_run(res, out / "figure_eight.rrd")
     metrics["runtime_s"] = time.perf_counter() - t_start  # everything but this last write
     write_json(out / "metrics.json", metrics)  # last, so a finished metrics.json means a finished run
     return metrics

@@ -1,0 +1,472 @@
+"""Monte Carlo over the whole learning -> adaptation -> production pipeline, on Dask distributed.
+
+``python -m experiments.robustness --out DIR [--episodes 64] [--workers N] [--scheduler ADDRESS] [--resume] [--seed S]``
+
+Each episode draws, from ``numpy.random.default_rng([seed, index])`` and nothing else:
+
+- a **person**: teaching seed, hand lag (0.05-0.20 s), tremor (0.1-0.6 mm RMS), how long the
+  eight takes (8-12 s) and how much slower the partial demonstration is drawn (1.0-1.5x);
+- an **adaptation**: which lobe is redrawn (``"right"``, inside the movement, or ``"left"``,
+  the segment that ends it; see ``experiments.figure_eight._modified``) and how much smaller
+  (0.5-0.85) or larger (1.15-1.3) it becomes, each with probability 1/2;
+- a **plant variation**: ``Plant.preset(plant).sample(rng)`` (``sim.plant``), drawn last.
+
+It then runs the main job's three methods (``experiments.figure_eight.pipeline``): DMP+ updated by
+Algorithm 1, DMP+ and DMP re-learned in batch, each drawn by the simulated iiwa, and records the
+drawn MSE (eq. 10 units, m^2), RMS and shape RMS (mm), the contact fraction and the status. An
+episode that fails (IK, lost ink, unstable simulation, ...) is recorded with its error and
+counted, never dropped. Because an episode depends only on ``(seed, index)`` and the workers run
+one thread each, the numbers are identical for any number of workers.
+
+Engine: without ``--scheduler``, a Dask ``LocalCluster`` of ``--workers`` processes (one thread
+each; default: the machine's cores). With ``--scheduler tcp://host:8786`` the same code runs on
+an existing Dask cluster, whose workers must import this project (same checkout on their
+``PYTHONPATH`` or ``pip install -e .``).
+
+Outputs in DIR: ``episodes.jsonl`` (one line per episode, sorted by index when the study ends:
+every drawn parameter, every metric, and ``timing``, the only fields that differ between runs),
+``summary.json`` (per-method quantiles; for each claim the fraction of finished episodes where it
+holds, and the same per condition), ``robustness.png`` (ECDFs per method and of the claim
+ratios) and ``worst_episode.rrd`` (Rerun recording of the episode with the largest update ink
+error, re-run in this process). ``--resume`` keeps the episodes already in ``episodes.jsonl``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ._common import ExperimentError, loadavg, markdown_table, prepare_out_dir, save_figure, write_json, write_text
+from .figure_eight import LOBES, METHODS, PLANTS, Config, LABELS
+
+#: bump when an episode's meaning changes; --resume refuses lines of another version
+STUDY_VERSION = 1
+OUTPUTS = ("episodes.jsonl", "summary.json", "robustness.png", "worst_episode.rrd", "summary.md")
+#: the paper's claims, as ratios of drawn MSE: (name, numerator, denominator, bound)
+CLAIMS = (
+    ("update_within_15pct_of_batch_dmpplus", "dmpplus_update", "dmpplus_batch", 1.15),
+    ("dmpplus_batch_at_most_half_of_dmp", "dmpplus_batch", "dmp_batch", 0.5),
+    ("dmpplus_update_at_most_half_of_dmp", "dmpplus_update", "dmp_batch", 0.5),
+)
+QUANTILES = (0.0, 0.05, 0.25, 0.5, 0.75, 0.95, 1.0)
+#: ranges the episodes are drawn from (uniform); see the module docstring
+PERSON_RANGES = {
+    "hand_lag_s": (0.05, 0.20),
+    "hand_tremor_rms_m": (0.0001, 0.0006),
+    "duration_s": (8.0, 12.0),
+    "partial_slowdown": (1.0, 1.5),
+}
+SCALE_SMALLER = (0.5, 0.85)
+SCALE_LARGER = (1.15, 1.3)
+
+
+# ---------------------------------------------------------------- one episode
+def draw_episode(seed: int, index: int, plant: str = "realistic", control: str = Config.control):
+    """``(Config, plant)`` of episode ``index``: person and adaptation first, then the plant variation."""
+    from .figure_eight import sample_plant
+
+    rng = np.random.default_rng([seed, index])
+    person = {k: float(rng.uniform(*r)) for k, r in PERSON_RANGES.items()}
+    teach_seed = int(rng.integers(0, 2**31 - 2))
+    lobe = str(LOBES[int(rng.integers(len(LOBES)))])
+    scale = float(rng.uniform(*(SCALE_LARGER if rng.random() < 0.5 else SCALE_SMALLER)))
+    cfg = Config(seed=teach_seed, lobe=lobe, lobe_scale=scale, control=control, plant=plant, record=False, **person)
+    try:
+        variation = sample_plant(plant, rng)
+    except ImportError:  # TEMPORARY until sim.plant lands (branch realistic): only the ideal world exists
+        if plant != "ideal":
+            raise
+        variation = None
+    return cfg, variation
+
+
+def _drawn(cfg: Config) -> dict:
+    keys = ("seed", "hand_lag_s", "hand_tremor_rms_m", "duration_s", "partial_slowdown", "lobe", "lobe_scale", "control")
+    return {("teach_seed" if k == "seed" else k): getattr(cfg, k) for k in keys}
+
+
+def run_pipeline(seed: int, index: int, plant: str, control: str):
+    """Episode ``index``'s pipeline in this process; returns ``(cfg, plant_dict, Results)``."""
+    from .figure_eight import Results, _Phase, make_robot, pipeline, plant_record
+
+    cfg, variation = draw_episode(seed, index, plant, control)
+    res = Results(cfg)
+    with _Phase("robot", res):
+        robot = make_robot(cfg, plant=variation)
+    return cfg, plant_record(robot), pipeline(robot, cfg)
+
+
+def episode_metrics(res) -> dict:
+    """Per-method metrics of a finished pipeline run."""
+    from .figure_eight import drawn_errors, rms_mm
+    from dmpplus import mse
+
+    out = {}
+    for name in METHODS:
+        d = res.drawings[name]
+        drawn_mse, drawn_rms, shape_rms = drawn_errors(res.demo_t, res.adapted, d.drawn_t, d.drawn)
+        out[name] = {
+            "drawn_mse_m2": drawn_mse,
+            "drawn_rms_mm": drawn_rms,
+            "shape_rms_mm": shape_rms,
+            "contact_fraction": d.contact_fraction,
+            "cartesian_mse_m2": mse(res.adapted, res.rollouts[name]),
+            "cartesian_rms_mm": rms_mm(res.rollouts[name], res.adapted),
+            "max_torque_ratio": d.max_torque_ratio,
+        }
+    return out
+
+
+def run_episode(seed: int, index: int, plant: str = "realistic", control: str = Config.control) -> dict:
+    """One episode, as the line of ``episodes.jsonl``; a failure is returned with its error, not raised.
+
+    Only ``timing`` depends on the machine; everything else is a function of the arguments.
+    """
+    t0 = time.perf_counter()
+    rec = {"version": STUDY_VERSION, "seed": int(seed), "index": int(index), "plant_preset": plant}
+    cfg, _ = draw_episode(seed, index, plant, control)
+    rec["drawn"] = _drawn(cfg)
+    try:
+        cfg, plant_dict, res = run_pipeline(seed, index, plant, control)
+        rec["plant"] = plant_dict
+        rec["n_kernels"] = res.n_kernels
+        rec["updated_kernels"] = len(res.updated_kernels)
+        rec["segment_fraction"] = float((res.partial_on_movement_t[-1] - res.partial_on_movement_t[0]) / cfg.duration_s)
+        rec["methods"] = episode_metrics(res)
+        rec["claims"] = claims_of(rec["methods"])
+        rec["status"] = "ok"
+        rec["error"] = None
+        rtf = [res.drawings[m].realtime_factor for m in METHODS]
+        sim_s = float(sum(res.drawings[m].sim_t[-1] - res.drawings[m].sim_t[0] for m in METHODS))
+    except Exception as exc:  # noqa: BLE001 - every failure is a result of the study, recorded and counted
+        rec["status"] = "failed"
+        rec["error"] = f"{type(exc).__name__}: {exc}"
+        rtf, sim_s = [], 0.0
+    rec["timing"] = {
+        "wall_s": time.perf_counter() - t0,
+        "drawing_realtime_factor": rtf,
+        "simulated_drawing_s": sim_s,
+        "pid": os.getpid(),
+    }
+    return rec
+
+
+def claims_of(methods: dict) -> dict:
+    """For each claim of ``CLAIMS``: the drawn-MSE ratio and whether it is within the bound."""
+    out = {}
+    for name, num, den, bound in CLAIMS:
+        ratio = methods[num]["drawn_mse_m2"] / methods[den]["drawn_mse_m2"]
+        out[name] = {"ratio": float(ratio), "bound": bound, "holds": bool(ratio <= bound)}
+    return out
+
+
+# ---------------------------------------------------------------- episodes.jsonl
+def read_episodes(path: Path, seed: int, plant: str, control: str) -> dict[int, dict]:
+    """Episodes already in ``path`` by index. A torn last line (an interrupted write) is ignored;
+    a line of another study (seed, plant, control or version) is refused."""
+    done: dict[int, dict] = {}
+    if not path.exists():
+        return done
+    lines = path.read_text(encoding="utf-8").splitlines()
+    for k, line in enumerate(lines):
+        if not line.strip():
+            continue
+        try:
+            rec = json.loads(line)
+        except json.JSONDecodeError:
+            if k == len(lines) - 1:
+                continue  # the write of the last episode was interrupted: it runs again
+            raise ExperimentError(f"{path}: line {k + 1} is not JSON; expected one episode per line") from None
+        want = {"version": STUDY_VERSION, "seed": seed, "plant_preset": plant}
+        got = {key: rec.get(key) for key in want}
+        if got != want or rec.get("drawn", {}).get("control") != control:
+            raise ExperimentError(
+                f"{path}: line {k + 1} belongs to another study ({got}, control {rec.get('drawn', {}).get('control')!r}); "
+                f"expected {want}, control {control!r}: --resume continues a study with the same --seed, --plant and --control"
+            )
+        done[int(rec["index"])] = rec
+    return done
+
+
+def _line(rec: dict) -> str:
+    return json.dumps(rec, allow_nan=False, sort_keys=True) + "\n"
+
+
+# ---------------------------------------------------------------- summary
+def _quantiles(x) -> dict:
+    x = np.asarray(x, dtype=float)
+    return {f"q{int(round(100 * q)):02d}": float(np.quantile(x, q)) for q in QUANTILES} if x.size else {}
+
+
+def _fractions(recs: list[dict]) -> dict:
+    out = {}
+    for name, *_ in CLAIMS:
+        holds = [r["claims"][name]["holds"] for r in recs]
+        out[name] = {"holds": int(sum(holds)), "of": len(holds), "fraction": float(np.mean(holds)) if holds else None}
+    return out
+
+
+def summarise(episodes: list[dict]) -> dict:
+    """Per-method quantiles, claim fractions (over finished episodes; failures counted apart) and conditions."""
+    ok = [r for r in episodes if r["status"] == "ok"]
+    failed = [r for r in episodes if r["status"] != "ok"]
+    methods = {}
+    for m in METHODS:
+        methods[m] = {
+            key: _quantiles([r["methods"][m][key] for r in ok])
+            for key in ("drawn_mse_m2", "drawn_rms_mm", "shape_rms_mm", "contact_fraction")
+        }
+        methods[m]["contact_below_99pct"] = int(sum(r["methods"][m]["contact_fraction"] < 0.99 for r in ok))
+    ratios = {name: _quantiles([r["claims"][name]["ratio"] for r in ok]) for name, *_ in CLAIMS}
+    conditions = {
+        "lobe": {lobe: _fractions([r for r in ok if r["drawn"]["lobe"] == lobe]) for lobe in LOBES},
+        "scale": {
+            "smaller": _fractions([r for r in ok if r["drawn"]["lobe_scale"] < 1.0]),
+            "larger": _fractions([r for r in ok if r["drawn"]["lobe_scale"] > 1.0]),
+        },
+    }
+    not_holding = {
+        name: [
+            {"index": r["index"], "ratio": r["claims"][name]["ratio"], **{k: r["drawn"][k] for k in ("lobe", "lobe_scale", "duration_s", "hand_lag_s", "hand_tremor_rms_m")}}
+            for r in ok if not r["claims"][name]["holds"]
+        ]
+        for name, *_ in CLAIMS
+    }
+    errors: dict[str, int] = {}
+    for r in failed:
+        kind = r["error"].split(":", 1)[0] if r["error"] else "unknown"
+        errors[kind] = errors.get(kind, 0) + 1
+    rtf = [v for r in ok for v in r["timing"]["drawing_realtime_factor"]]
+    return {
+        "episodes": len(episodes),
+        "finished": len(ok),
+        "failed": len(failed),
+        "failed_episodes": [{"index": r["index"], "error": r["error"], **r["drawn"]} for r in failed],
+        "failure_kinds": errors,
+        "claims": _fractions(ok),
+        "claim_ratio_quantiles": ratios,
+        "claims_by_condition": conditions,
+        "claim_does_not_hold": not_holding,
+        "methods": methods,
+        "drawing_realtime_factor": _quantiles(rtf),
+        "episode_wall_s": _quantiles([r["timing"]["wall_s"] for r in episodes]),
+        "claims_about": "fraction of finished episodes where the drawn-MSE ratio is within the bound: "
+        + "; ".join(f"{n}: {a} <= {b:g} x {d}" for n, a, d, b in CLAIMS),
+    }
+
+
+def summary_markdown(summary: dict) -> str:
+    rows = [[name, f"{c['holds']} / {c['of']}", f"{c['fraction']:.1%}" if c["fraction"] is not None else "-",
+             f"{summary['claim_ratio_quantiles'][name].get('q50', float('nan')):.3g}",
+             f"{summary['claim_ratio_quantiles'][name].get('q95', float('nan')):.3g}"]
+            for name, c in summary["claims"].items()]
+    text = (f"{summary['finished']} of {summary['episodes']} episodes finished, {summary['failed']} failed "
+            f"{summary['failure_kinds'] or ''}\n\n")
+    text += markdown_table(["claim", "holds", "fraction", "median ratio", "95 % ratio"], rows)
+    rows = []
+    for m in METHODS:
+        q = summary["methods"][m]["drawn_rms_mm"]
+        c = summary["methods"][m]["contact_fraction"]
+        if q:
+            rows.append([LABELS[m], f"{q['q05']:.3f}", f"{q['q50']:.3f}", f"{q['q95']:.3f}", f"{q['q100']:.3f}", f"{100 * c['q00']:.2f} %"])
+    text += "\n" + markdown_table(["method", "ink RMS 5 % [mm]", "median", "95 %", "max", "min contact"], rows)
+    return text
+
+
+# ---------------------------------------------------------------- figure
+def figure(episodes: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import ticker
+
+    from .figure_eight import _colors
+
+    ok = [r for r in episodes if r["status"] == "ok"]
+    if not ok:
+        raise ExperimentError("no episode finished; nothing to plot")
+    col = _colors()
+    fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
+    for m in METHODS:
+        x = np.sort([r["methods"][m]["drawn_rms_mm"] for r in ok])
+        ax[0].step(x, np.arange(1, len(x) + 1) / len(x), where="post", color=col[m], lw=1.6, label=LABELS[m])
+    ax[0].set(xscale="log", xlabel="ink RMS error to the adapted demonstration [mm]", ylabel="fraction of episodes",
+              title=f"ECDF of the drawn error ({len(ok)} episodes)")
+    ax[0].xaxis.set_major_locator(ticker.FixedLocator([0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10, 20]))
+    ax[0].xaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
+    ax[0].xaxis.set_minor_formatter(ticker.NullFormatter())
+    ax[0].set_ylim(0, 1.02)
+    ax[0].legend(fontsize=8, loc="lower right")
+    for (name, num, den, bound), c in zip(CLAIMS, ("C1", "C0", "C3")):
+        x = np.sort([r["claims"][name]["ratio"] for r in ok])
+        ax[1].step(x, np.arange(1, len(x) + 1) / len(x), where="post", color=c, lw=1.6,
+                   label=f"{LABELS[num]} / {LABELS[den]} (bound {bound:g})")
+    for bound in sorted({b for *_, b in CLAIMS}):
+        ax[1].axvline(bound, color="0.4", ls=":", lw=1)
+    ax[1].set(xscale="log", xlabel="ratio of drawn MSE", ylabel="fraction of episodes",
+              title="ECDF of the claim ratios (dotted: the bounds 0.5, 1.15)", ylim=(0, 1.02))
+    ax[1].legend(fontsize=7, loc="lower right")
+    for lobe, marker in zip(LOBES, ("o", "s")):
+        sel = [r for r in ok if r["drawn"]["lobe"] == lobe]
+        ax[2].scatter([r["drawn"]["lobe_scale"] for r in sel], [r["claims"][CLAIMS[0][0]]["ratio"] for r in sel],
+                      marker=marker, s=22, facecolors="none", edgecolors="C1" if lobe == "right" else "C4", label=f"{lobe} lobe")
+    ax[2].axhline(CLAIMS[0][3], color="C1", ls=":", lw=1)
+    ax[2].set(yscale="log", xlabel="lobe scale (redrawn size / original)", ylabel="update / batch DMP+ (drawn MSE)",
+              title="Algorithm 1 against batch DMP+, by adaptation")
+    ax[2].legend(fontsize=8)
+    failed = len(episodes) - len(ok)
+    fig.suptitle(f"Robustness of the figure-eight pipeline: {len(episodes)} episodes, {failed} failed")
+    fig.tight_layout()
+    save_figure(fig, path)
+
+
+# ---------------------------------------------------------------- the study
+def _client(workers: int, scheduler: str | None):
+    """A Dask client: on ``scheduler`` if given, else on a new LocalCluster of ``workers`` one-thread processes."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            return Client(scheduler, timeout="20s"), None
+        except OSError as exc:
+            raise ExperimentError(f"--scheduler {scheduler}: cannot connect ({exc}); expected a running Dask scheduler") from None
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                           scheduler_port=0, silence_logs=logging.ERROR)
+    return Client(cluster), cluster
+
+
+def run_study(out: Path, episodes: int, seed: int = 0, workers: int = 2, scheduler: str | None = None,
+              resume: bool = False, plant: str = "realistic", control: str = Config.control,
+              progress: bool = True, record_worst: bool = True) -> dict:
+    """Run (or continue) the study in ``out``; returns the summary. See the module docstring."""
+    from dask.distributed import as_completed
+    from tqdm import tqdm
+
+    t0 = time.perf_counter()
+    load_before = loadavg()
+    path = out / "episodes.jsonl"
+    done = read_episodes(path, seed, plant, control) if resume else {}
+    todo = [i for i in range(episodes) if i not in done]
+    with open(path, "w", encoding="utf-8") as fh:  # the kept episodes, then each new one as it finishes
+        fh.writelines(_line(done[i]) for i in sorted(done))
+    client = cluster = None
+    bar = tqdm(total=len(todo), desc="robustness", unit="episode", disable=not progress)
+    n_workers = 0
+    try:
+        if todo:
+            client, cluster = _client(workers, scheduler)
+            n_workers = len(client.scheduler_info(n_workers=-1)["workers"])
+            futures = client.map(run_episode, [seed] * len(todo), todo, [plant] * len(todo), [control] * len(todo), pure=False)
+            n_failed = 0
+            with open(path, "a", encoding="utf-8") as fh:
+                for fut in as_completed(futures):
+                    rec = fut.result()
+                    done[rec["index"]] = rec
+                    fh.write(_line(rec))
+                    fh.flush()
+                    n_failed += rec["status"] != "ok"
+                    bar.update()
+                    bar.set_postfix(failed=n_failed)
+    finally:
+        bar.close()
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    study_s = time.perf_counter() - t0
+    recs = [done[i] for i in sorted(done) if i < episodes]
+    write_text(path, "".join(_line(done[i]) for i in sorted(done)))  # sorted: the same file for any worker count
+    summary = summarise(recs)
+    summary["study"] = {
+        "seed": seed, "plant": plant, "control": control, "episodes": episodes, "ran_now": len(todo),
+        "resumed": len(recs) - len([i for i in todo if i < episodes]), "workers": n_workers,
+        "scheduler": scheduler or "LocalCluster (processes, 1 thread each)",
+        "wall_s": study_s, "loadavg_before": load_before, "loadavg_after": loadavg(), "cpu_count": os.cpu_count(),
+        "ranges": {"person": PERSON_RANGES, "scale_smaller": SCALE_SMALLER, "scale_larger": SCALE_LARGER, "lobes": LOBES},
+    }
+    figure(recs, out / "robustness.png")
+    if record_worst:
+        summary["worst_episode"] = record_worst_episode(recs, out / "worst_episode.rrd", plant, control)
+    summary["runtime_s"] = time.perf_counter() - t0
+    write_text(out / "summary.md", summary_markdown(summary))
+    write_json(out / "summary.json", summary)
+    return summary
+
+
+def record_worst_episode(recs: list[dict], path: Path, plant: str, control: str) -> dict:
+    """Re-run the finished episode with the largest update ink error here and record it (Rerun)."""
+    from .figure_eight import record_run
+
+    ok = [r for r in recs if r["status"] == "ok"]
+    if not ok:
+        return {"index": None, "note": "no episode finished"}
+    worst = max(ok, key=lambda r: r["methods"]["dmpplus_update"]["drawn_mse_m2"])
+    cfg, _, res = run_pipeline(worst["seed"], worst["index"], plant, control)
+    again = episode_metrics(res)
+    record_run(res, path)
+    same = all(again[m]["drawn_mse_m2"] == worst["methods"][m]["drawn_mse_m2"] for m in METHODS)
+    return {
+        "index": worst["index"],
+        "dmpplus_update_drawn_rms_mm": worst["methods"]["dmpplus_update"]["drawn_rms_mm"],
+        "drawn": worst["drawn"],
+        "reproduced_bit_for_bit": bool(same),
+        "recording": path.name,
+    }
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m experiments.robustness", description=__doc__.splitlines()[0])
+    p.add_argument("--out", required=True, help="output folder (new or empty, unless --overwrite or --resume)")
+    p.add_argument("--episodes", type=int, default=64, help="number of episodes (default %(default)s)")
+    p.add_argument("--workers", type=int, default=None, help="LocalCluster worker processes (default: the machine's cores)")
+    p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--resume", action="store_true", help="keep the episodes already in DIR/episodes.jsonl, run the rest")
+    p.add_argument("--overwrite", action="store_true", help="write into a non-empty --out (the study starts afresh)")
+    p.add_argument("--seed", type=int, default=0, help="study seed, >= 0 (episode i is seeded from (seed, i))")
+    p.add_argument("--plant", choices=PLANTS, default="realistic", help="plant preset the variations are drawn around")
+    p.add_argument("--control", choices=("servo", "computed_torque"), default=Config.control, help="arm control")
+    p.add_argument("--no-recording", action="store_true", help="skip the Rerun recording of the worst episode")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = p.parse_args(argv)
+    try:
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+        workers = cores if args.workers is None else args.workers
+        if args.episodes < 1:
+            raise ExperimentError(f"--episodes must be >= 1; got {args.episodes}")
+        if workers < 1:
+            raise ExperimentError(f"--workers must be >= 1; got {workers}")
+        if args.seed < 0:
+            raise ExperimentError(f"--seed must be >= 0; got {args.seed}")
+        if args.resume and args.overwrite:
+            raise ExperimentError("--resume keeps the episodes in --out and --overwrite discards them; pass one")
+        out = Path(args.out)
+        if args.resume and not (out / "episodes.jsonl").exists():
+            raise ExperimentError(f"--resume: {out / 'episodes.jsonl'} does not exist; start the study without --resume")
+        out = prepare_out_dir(out, overwrite=args.overwrite or args.resume)
+        if args.overwrite:
+            for name in OUTPUTS:
+                (out / name).unlink(missing_ok=True)
+        summary = run_study(out, args.episodes, seed=args.seed, workers=workers, scheduler=args.scheduler,
+                            resume=args.resume, plant=args.plant, control=args.control, progress=not args.quiet,
+                            record_worst=not args.no_recording)
+    except ExperimentError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(summary_markdown(summary))
+    s = summary["study"]
+    print(f"{s['ran_now']} episodes run now on {s['workers']} workers in {s['wall_s']:.1f} s "
+          f"(load before {s['loadavg_before']}); wrote {out}/episodes.jsonl, summary.json, summary.md, robustness.png"
+          + ("" if args.no_recording else ", worst_episode.rrd"))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,110 @@
+"""The robustness study on Dask: a tiny study on LocalClusters, the same numbers for any worker count, resume, failures."""
+
+import json
+
+import numpy as np
+import pytest
+
+from experiments import robustness as rb
+
+#: the CI study runs on this plant (the study's default)
+PLANT = "ideal"
+
+
+def _lines(path):
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+def _without_timing(recs):
+    return [{k: v for k, v in r.items() if k != "timing"} for r in recs]
+
+
+@pytest.fixture(scope="module")
+def two_workers(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rob2")
+    assert rb.main(["--out", str(out), "--episodes", "3", "--workers", "2", "--plant", PLANT, "--quiet"]) == 0
+    return out
+
+
+def test_study_writes_its_outputs(two_workers):
+    out = two_workers
+    recs = _lines(out / "episodes.jsonl")
+    assert [r["index"] for r in recs] == [0, 1, 2]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["episodes"] == 3 and summary["finished"] + summary["failed"] == 3
+    assert summary["study"]["workers"] == 2
+    ok = [r for r in recs if r["status"] == "ok"]
+    for name, *_ in rb.CLAIMS:  # the fractions are those of the lines
+        assert summary["claims"][name]["holds"] == sum(r["claims"][name]["holds"] for r in ok)
+    for r in ok:
+        assert set(r["methods"]) == set(rb.METHODS)
+        assert all(np.isfinite(m["drawn_mse_m2"]) and m["drawn_mse_m2"] > 0 for m in r["methods"].values())
+        assert r["plant"] and r["drawn"]["lobe"] in rb.LOBES
+    assert (out / "robustness.png").stat().st_size > 10_000
+    assert summary["worst_episode"]["reproduced_bit_for_bit"] is True
+    assert (out / "worst_episode.rrd").stat().st_size > 10_000
+
+
+def test_one_worker_on_an_existing_scheduler_gives_the_same_numbers_and_resumes(two_workers, tmp_path):
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        addr = cluster.scheduler_address
+        common = ["--out", str(tmp_path), "--scheduler", addr, "--plant", PLANT, "--quiet", "--no-recording"]
+        assert rb.main(common + ["--episodes", "2"]) == 0
+        first = _lines(tmp_path / "episodes.jsonl")
+        assert rb.main(common + ["--episodes", "3"]) == 2  # a non-empty --out needs --resume or --overwrite
+        assert rb.main(common + ["--episodes", "3", "--resume"]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["study"]["ran_now"] == 1 and summary["study"]["workers"] == 1
+    one = _lines(tmp_path / "episodes.jsonl")
+    assert one[:2] == first  # resumed episodes are kept as they were, timing included
+    assert _without_timing(one) == _without_timing(_lines(two_workers / "episodes.jsonl"))
+
+
+def test_failed_episode_is_recorded_and_counted(monkeypatch):
+    from experiments import figure_eight
+
+    def broken(robot, cfg, **kw):
+        raise figure_eight.ExperimentError("phase 'production (dmp_batch)' failed: IKError: unreachable")
+
+    monkeypatch.setattr(figure_eight, "pipeline", broken)
+    rec = rb.run_episode(0, 5, plant="ideal")
+    assert rec["status"] == "failed" and "IKError: unreachable" in rec["error"]
+    assert rec["drawn"]["lobe"] in rb.LOBES and rec["index"] == 5
+    ok = {**rec, "status": "ok", "error": None, "methods": {m: {"drawn_mse_m2": v, "drawn_rms_mm": 1.0, "shape_rms_mm": 1.0,
+          "contact_fraction": 1.0} for m, v in zip(rb.METHODS, (1.0, 1.0, 1.5))}, "timing": {"wall_s": 1.0, "drawing_realtime_factor": [60.0]}}
+    ok["claims"] = rb.claims_of(ok["methods"])
+    s = rb.summarise([rec, ok])
+    assert s["failed"] == 1 and s["finished"] == 1 and s["failure_kinds"] == {"ExperimentError": 1}
+    assert s["claims"]["update_within_15pct_of_batch_dmpplus"] == {"holds": 1, "of": 1, "fraction": 1.0}
+    assert s["claims"]["dmpplus_batch_at_most_half_of_dmp"]["holds"] == 0  # 1 / 1.5 > 0.5
+    assert s["claim_does_not_hold"]["dmpplus_batch_at_most_half_of_dmp"][0]["index"] == 5
+
+
+def test_episode_parameters_depend_only_on_seed_and_index():
+    a, _ = rb.draw_episode(3, 7, plant="ideal")
+    b, _ = rb.draw_episode(3, 7, plant="ideal")
+    c, _ = rb.draw_episode(3, 8, plant="ideal")
+    assert a == b and a != c
+    lo, hi = rb.PERSON_RANGES["hand_lag_s"]
+    assert lo <= a.hand_lag_s <= hi
+    assert rb.SCALE_SMALLER[0] <= a.lobe_scale <= rb.SCALE_LARGER[1] and abs(a.lobe_scale - 1) >= 0.15
+
+
+def test_resume_ignores_a_torn_last_line_and_refuses_another_study(tmp_path):
+    path = tmp_path / "episodes.jsonl"
+    line = {"version": rb.STUDY_VERSION, "seed": 0, "index": 0, "plant_preset": "ideal", "drawn": {"control": "servo"}}
+    path.write_text(json.dumps(line) + "\n" + '{"version": 1, "se')
+    assert list(rb.read_episodes(path, 0, "ideal", "servo")) == [0]
+    with pytest.raises(rb.ExperimentError, match="another study"):
+        rb.read_episodes(path, 1, "ideal", "servo")
+
+
+def test_bad_arguments_are_refused(tmp_path, capsys):
+    assert rb.main(["--out", str(tmp_path / "a"), "--episodes", "0"]) == 2
+    assert "--episodes must be >= 1" in capsys.readouterr().err
+    assert rb.main(["--out", str(tmp_path / "b"), "--resume"]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert rb.main(["--out", str(tmp_path / "c"), "--scheduler", "tcp://127.0.0.1:9", "--episodes", "1"]) == 2
+    assert "cannot connect" in capsys.readouterr().err
