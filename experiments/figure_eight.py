@@ -232,8 +232,9 @@ def sample_plant(name: str, rng: np.random.Generator):
     """
     from sim.plant import Plant
 
-    plant = Plant.preset(name)
-    return plant if name == "ideal" else plant.sample(rng)
+    if name == "ideal":
+        return Plant.preset(name)
+    return Plant.sample(rng, name=f"{name}, sampled")
 
 
 def make_plant(cfg: Config):
@@ -245,12 +246,6 @@ def make_robot(cfg: Config, plant=None):
     """The simulated iiwa of a run: ``cfg.control`` on ``plant`` (default ``make_plant(cfg)``)."""
     from sim import DrawingRobot
 
-    try:  # TEMPORARY until sim.plant lands (branch realistic)
-        import sim.plant  # noqa: F401
-    except ImportError:
-        if cfg.plant != "ideal":
-            raise ExperimentError("sim.plant is not available yet; use plant='ideal'") from None
-        return DrawingRobot(control=cfg.control, seed=cfg.seed)
     return DrawingRobot(control=cfg.control, plant=make_plant(cfg) if plant is None else plant, seed=cfg.seed)
 
 

@@ -78,13 +78,7 @@ def draw_episode(seed: int, index: int, plant: str = "realistic", control: str =
     lobe = str(LOBES[int(rng.integers(len(LOBES)))])
     scale = float(rng.uniform(*(SCALE_LARGER if rng.random() < 0.5 else SCALE_SMALLER)))
     cfg = Config(seed=teach_seed, lobe=lobe, lobe_scale=scale, control=control, plant=plant, record=False, **person)
-    try:
-        variation = sample_plant(plant, rng)
-    except ImportError:  # TEMPORARY until sim.plant lands (branch realistic): only the ideal world exists
-        if plant != "ideal":
-            raise
-        variation = None
-    return cfg, variation
+    return cfg, sample_plant(plant, rng)
 
 
 def _drawn(cfg: Config) -> dict:

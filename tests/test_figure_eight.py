@@ -9,6 +9,8 @@ import pytest
 from experiments import figure_eight
 
 BASELINE = json.loads((Path(__file__).parent / "baselines" / "figure_eight.json").read_text())
+#: the same job on the ideal plant (python -m experiments.figure_eight --plant ideal ... --save-baseline)
+BASELINE_IDEAL = json.loads((Path(__file__).parent / "baselines" / "figure_eight_ideal.json").read_text())
 #: A change that worsens any drawn-path MSE by more than this factor fails CI.
 WORSE_FACTOR = 1.2
 
@@ -41,9 +43,17 @@ def test_update_is_as_good_as_batch_dmpplus_and_both_beat_dmp_on_the_ink(run):
     assert upd <= 0.5 * dmp and plus <= 0.5 * dmp
 
 
+def test_runs_on_the_realistic_plant_and_records_it(run):
+    _, m = run
+    plant = m["plant"]
+    assert m["config"]["plant"] == "realistic" and plant["name"].startswith("realistic")
+    assert plant["sim_gravcomp"] is False and plant["control_period_s"] == 0.001 and plant["loop_delay_steps"] >= 1
+    assert min(plant["frictionloss_n_m"]) > 0 and min(plant["armature_kg_m2"]) > 0 and min(plant["damping_n_m_s"]) > 0
+
+
 def test_ink_follows_the_adapted_demonstration(run):
     _, m = run
-    assert m["methods"]["dmpplus_update"]["drawn_rms_mm"] <= 1.5
+    assert m["methods"]["dmpplus_update"]["drawn_rms_mm"] <= 1.0
     for k in figure_eight.METHODS:
         assert m["methods"][k]["contact_fraction"] >= 0.99
 
@@ -121,3 +131,14 @@ def test_failure_while_writing_names_the_outputs_phase(tmp_path, monkeypatch, ca
     monkeypatch.setattr(figure_eight, "write_npz", lambda *a, **k: (_ for _ in ()).throw(OSError("disk full")))
     assert figure_eight.main(["--out", str(tmp_path / "y"), "--quiet", "--no-recording"]) == 2
     assert "phase 'outputs' failed: OSError: disk full" in capsys.readouterr().err
+
+
+def test_ideal_plant_is_still_as_good_as_before(tmp_path):
+    assert figure_eight.main(["--out", str(tmp_path), "--plant", "ideal", "--quiet", "--no-recording"]) == 0
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["plant"]["name"] == "ideal" and m["plant"]["sim_gravcomp"] is True
+    for method, base in BASELINE_IDEAL["drawn_mse_m2"].items():
+        got = m["methods"][method]["drawn_mse_m2"]
+        assert got <= WORSE_FACTOR * base, f"ideal plant, {method}: drawn MSE {got:.3g} m^2 vs baseline {base:.3g}"
+    upd, plus, dmp = (m["methods"][k]["drawn_mse_m2"] for k in figure_eight.METHODS)
+    assert upd <= 1.15 * plus and plus <= 0.5 * dmp

@@ -8,7 +8,7 @@ import pytest
 from experiments import robustness as rb
 
 #: the CI study runs on this plant (the study's default)
-PLANT = "ideal"
+PLANT = "realistic"
 
 
 def _lines(path):
