@@ -237,6 +237,40 @@ def rollout_pydmps_default_dt(model: _PDModel, t):
     return out[:, 0] if model.squeeze else out
 
 
+# ---------------------------------------------------------------- pydmps rhythmic (issue 13)
+
+
+def fit_pydmps_rhythmic(t, y, n_kernels):
+    """pydmps 0.2 ``DMPs_rhythmic`` on one period ``y`` ``(P,)``/``(P, D)`` sampled at ``t`` = ``[0, T)``.
+
+    pydmps runs one period over ``2 pi`` of its own time (``cs.run_time``) with ``dt = 2 pi / P``,
+    so ``timesteps = P`` (set explicitly: ``int(2 pi / dt)`` may round to ``P - 1``). Its
+    ``imitate_path`` maps the given samples onto ``linspace(0, 2 pi, len)``, so the period is
+    passed closed (``y[0]`` appended): its sample ``k`` is then exactly our sample ``k``. Every
+    other parameter is at its default (``n_bfs = N``, ``h = N``, anchor = midrange).
+    """
+    from pydmps.dmp_rhythmic import DMPs_rhythmic
+
+    Y, squeeze = _as_2d(y)
+    P = len(t)
+    dmp = DMPs_rhythmic(n_dmps=Y.shape[1], n_bfs=int(n_kernels), dt=2.0 * np.pi / P)
+    dmp.timesteps = P
+    dmp.cs.timesteps = P
+    dmp.imitate_path(y_des=np.ascontiguousarray(np.vstack([Y, Y[:1]]).T))
+    return _PDModel(dmp, squeeze, Y[0].copy(), P, "ours")
+
+
+def rollout_pydmps_rhythmic(model: _PDModel, n_periods: int = 2):
+    """``n_periods`` periods on our grid: pydmps' output ``k`` is the state after step ``k``, our sample ``k + 1``.
+
+    pydmps starts from rest (``dy = 0``), so its first period holds the start-up transient.
+    """
+    P = model.n_samples
+    y_track, _, _ = model.dmp.rollout(timesteps=n_periods * P - 1)
+    Y = np.vstack([model.y0[None, :], y_track])
+    return Y[:, 0] if model.squeeze else Y
+
+
 # ---------------------------------------------------------------- registry
 
 
@@ -312,3 +346,40 @@ def peer_adapters(include_extra: bool = True) -> list[Adapter]:
             )
         )
     return out
+
+
+# ---------------------------------------------------------------- Cartesian poses (issue 12)
+
+
+def fit_movement_primitives_cartesian(t, poses, n_kernels):
+    """movement_primitives 0.9.1 ``CartesianDMP``: position + quaternion (w, x, y, z), its defaults otherwise.
+
+    ``execution_time=t[-1]-t[0]``, ``dt=t[1]-t[0]``, ``n_weights_per_dim=N``; its internal
+    integration step ``int_dt`` stays at its default 0.001 s. ``imitate(t, poses)`` then
+    ``open_loop()``; the first P samples are kept, as for its ``DMP``.
+    """
+    from movement_primitives.dmp import CartesianDMP
+
+    t = np.asarray(t, dtype=float)
+    dmp = CartesianDMP(execution_time=float(t[-1] - t[0]), dt=float(t[1] - t[0]), n_weights_per_dim=int(n_kernels))
+    dmp.imitate(t - t[0], np.asarray(poses, dtype=float))
+    return _MPModel(dmp, False, len(t))
+
+
+def rollout_movement_primitives_cartesian(model: _MPModel, t):
+    return rollout_movement_primitives(model, t)
+
+
+def cartesian_peer_adapter() -> Adapter:
+    ok, ver, why = _probe("movement_primitives.dmp", "movement-primitives")
+    return Adapter(
+        name="movement_primitives_cartesian",
+        library="movement_primitives",
+        fit_fn=fit_movement_primitives_cartesian,
+        rollout_fn=rollout_movement_primitives_cartesian,
+        available=ok,
+        version=ver,
+        skip_reason=why,
+        params={"execution_time": "t[-1]-t[0]", "dt": "t[1]-t[0]", "n_weights_per_dim": "N", "int_dt": 0.001},
+        notes="CartesianDMP (quaternion DMP of Ude et al. 2014 with classic Gaussian kernels)",
+    )
