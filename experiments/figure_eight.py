@@ -50,6 +50,12 @@ OUTPUTS = ("metrics.json", "paths.npz", "figure_eight.rrd", "fig4_demonstrations
 LOBES = ("right", "left")
 #: plants the command line offers (``sim.plant`` presets)
 PLANTS = ("realistic", "ideal")
+#: the main job's controller on each plant. Ideal: computed torque at omega 150 rad/s tracks the eight to
+#: ~0.12 mm, the servo to ~0.6 mm. Realistic (1 kHz, delay, friction, no free gravcomp): KUKA's joint-
+#: impedance mode (sim's servo: damping ratio 1, gravity/friction/contact feed-forward, set points led by
+#: the delay) draws the update's ink to 0.52-0.55 mm on seeds 0-2, computed torque (omega 60, the most the
+#: delay allows) to 0.71-1.00 mm, and at half the speed (measured; README "The figure eight").
+DEFAULT_CONTROL = {"realistic": "servo", "ideal": "computed_torque"}
 
 
 @dataclass(frozen=True)
@@ -78,13 +84,19 @@ class Config:
     #: the simulated hand's lag and tremor (sim.teaching.HandModel's defaults)
     hand_lag_s: float = 0.10
     hand_tremor_rms_m: float = 0.0003
-    #: computed torque (Pinocchio RNEA) tracks the pen path to ~0.12 mm; the servo mode to ~0.57 mm
-    control: str = "computed_torque"
+    #: None: the plant's default (DEFAULT_CONTROL)
+    control: str | None = None
     plant: str = "realistic"
     frame_rate_hz: float = 25.0
     record: bool = True
 
     def __post_init__(self) -> None:
+        if self.plant not in PLANTS:
+            raise ExperimentError(f"plant must be one of {PLANTS}; got {self.plant!r}")
+        if self.control is None:
+            object.__setattr__(self, "control", DEFAULT_CONTROL[self.plant])
+        if self.control not in ("servo", "computed_torque"):
+            raise ExperimentError(f"control must be 'servo' or 'computed_torque'; got {self.control!r}")
         if self.lobe not in LOBES:
             raise ExperimentError(f"lobe must be one of {LOBES}; got {self.lobe!r}")
         if not (np.isfinite(self.lobe_scale) and 0.3 <= self.lobe_scale <= 1.4):
@@ -550,8 +562,9 @@ def main(argv=None) -> int:
                    help="replace a non-empty --out's contents with this run's, as a whole, once the run succeeded")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulated person, >= 0 (default 0)")
     p.add_argument("--phi", type=float, default=Config.phi_m2, help="eq. (10) threshold in m^2 (default %(default)s)")
-    p.add_argument("--control", choices=("servo", "computed_torque"), default=Config.control,
-                   help="arm control during production and teaching (default %(default)s)")
+    p.add_argument("--control", choices=("servo", "computed_torque"), default=None,
+                   help="arm control during production and teaching (default: the plant's, "
+                   + ", ".join(f"{k}: {v}" for k, v in DEFAULT_CONTROL.items()) + ")")
     p.add_argument("--plant", choices=PLANTS, default=Config.plant,
                    help="simulated plant: 'realistic' (its variation drawn from --seed) or 'ideal' (default %(default)s)")
     p.add_argument("--no-recording", action="store_true", help="skip the Rerun recording")

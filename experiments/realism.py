@@ -6,8 +6,10 @@ Every row starts from the ideal world (``sim.plant.Plant()``: MuJoCo's free grav
 compensation, no joint friction, 500 Hz, no delay, exact encoders, the table where planned) and
 switches on **one** effect at the value of the realistic preset (``Plant.preset("realistic")``,
 whose sources and estimates are listed in ``sim.plant``); the last row is the whole preset. The
-controller is set up as ``DrawingRobot`` does for that plant (``sim.control.ControllerModel.for_plant``:
-it knows the catalogue value of each effect the plant has, never the truth).
+controller's gains are the same on every row (``CONTROLLERS``: the realistic plant's defaults of
+``sim.DrawingRobot``, plus computed torque at the ideal world's omega = 150 rad/s), and its beliefs
+are set up for the row's plant (``sim.control.ControllerModel.for_plant``: the catalogue value of
+each effect the plant has, never the truth).
 
 Two measurements per row:
 
@@ -29,22 +31,28 @@ Outputs in DIR: ``realism.json``, ``realism.md`` (tables, the dominant effect na
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 
 import numpy as np
 
-from ._common import ExperimentError, loadavg, markdown_table, prepare_out_dir, save_figure, write_json, write_text
-from .figure_eight import LABELS, METHODS, Config
+import runio
+
+from ._common import ExperimentError, loadavg, markdown_table, save_figure
+from .figure_eight import DEFAULT_CONTROL, LABELS, METHODS, Config
 
 OUTPUTS = ("realism.json", "realism.md", "realism.png")
-#: controllers (label -> DrawingRobot keyword arguments)
+#: controllers (label -> DrawingRobot keyword arguments), the same gains on every row (sim.robot's realistic
+#: defaults: joint impedance at damping ratio 1 with the contact feed-forward; computed torque at omega 60 rad/s)
+#: and, for comparison, computed torque at the ideal world's omega = 150 rad/s
 CONTROLLERS = {
-    "servo": {"control": "servo", "servo_feedforward": "velocity"},
-    "servo_contact_ff": {"control": "servo", "servo_feedforward": "contact"},
-    "computed_torque": {"control": "computed_torque"},
+    "impedance": {"control": "servo", "servo_feedforward": "contact", "servo_damping_ratio": 1.0},
+    "computed_torque": {"control": "computed_torque", "servo_feedforward": "contact", "ct_natural_freq_rad_s": 60.0},
+    "computed_torque_150": {"control": "computed_torque", "servo_feedforward": "contact", "ct_natural_freq_rad_s": 150.0},
 }
-CONTROLLER_LABELS = {"servo": "servo", "servo_contact_ff": "servo + contact feed-forward", "computed_torque": "computed torque"}
+CONTROLLER_LABELS = {"impedance": "joint impedance (servo)", "computed_torque": "computed torque, omega 60",
+                     "computed_torque_150": "computed torque, omega 150"}
+#: the main job's controller on the realistic plant (experiments.figure_eight.DEFAULT_CONTROL) among CONTROLLERS
+MAIN_JOB_CONTROLLER = {"servo": "impedance", "computed_torque": "computed_torque"}[DEFAULT_CONTROL["realistic"]]
 #: effect -> (description, fields of the realistic preset it switches on)
 EFFECTS = {
     "ideal": ("the ideal world (today's simulation)", ()),
@@ -92,7 +100,11 @@ def tracking(effect: str, controller: str, cfg: Config) -> dict:
         d = robot.draw(path, rate_hz=cfg.rate_hz)
         out = {"status": "ok", "drawn_rms_mm": d.drawn_rms_mm, "shape_rms_mm": d.shape_rms_mm,
                "contact_fraction": d.contact_fraction, "max_torque_ratio": d.max_torque_ratio,
-               "realtime_factor": d.realtime_factor, "notes": list(d.notes)}
+               "realtime_factor": d.realtime_factor, "torque_limit_exceeded": bool(d.torque_limit_exceeded),
+               "notes": list(d.notes)}
+        if d.torque_limit_exceeded:  # a real iiwa stops with a torque-limit fault
+            out["status"] = "failed"
+            out["error"] = "TorqueLimitError: " + "; ".join(d.notes)
     except ExperimentError:
         raise
     except Exception as exc:  # noqa: BLE001 - an effect that breaks a controller is a result of the ablation
@@ -101,14 +113,17 @@ def tracking(effect: str, controller: str, cfg: Config) -> dict:
     return out
 
 
-def pipeline_row(effect: str, cfg: Config) -> dict:
+def pipeline_row(effect: str, controller: str, cfg: Config) -> dict:
     """The main job's pipeline on the effect's plant: each method's ink and the claims."""
-    from .figure_eight import make_robot, pipeline
+    from .figure_eight import pipeline
     from .robustness import claims_of, episode_metrics
 
     t0 = time.perf_counter()
     try:
-        res = pipeline(make_robot(cfg, plant=effect_plant(effect)), cfg)
+        from sim import DrawingRobot
+
+        robot = DrawingRobot(plant=effect_plant(effect), seed=cfg.seed, **CONTROLLERS[controller])
+        res = pipeline(robot, cfg)
         methods = episode_metrics(res)
         out = {"status": "ok", "methods": methods, "claims": claims_of(methods), "n_kernels": res.n_kernels}
     except Exception as exc:  # noqa: BLE001 - recorded, as in the robustness study
@@ -130,7 +145,8 @@ def dominant(rows: dict, controller: str) -> str | None:
     return max(cand, key=lambda e: cand[e]["drawn_rms_mm"] - base["drawn_rms_mm"])
 
 
-def run_ablation(effects: list[str], controllers: list[str], cfg: Config, pipeline: bool, progress: bool) -> dict:
+def run_ablation(effects: list[str], controllers: list[str], cfg: Config, pipeline: bool, progress: bool,
+                 pipeline_controller: str = MAIN_JOB_CONTROLLER) -> dict:
     from tqdm import tqdm
 
     rows: dict[str, dict] = {e: {"description": EFFECTS[e][0], "plant": effect_plant(e).to_dict(), "tracking": {}} for e in effects}
@@ -139,11 +155,22 @@ def run_ablation(effects: list[str], controllers: list[str], cfg: Config, pipeli
         for e, c in jobs:
             bar.set_postfix_str(f"{e}, {c or 'pipeline'}")
             if c is None:
-                rows[e]["pipeline"] = pipeline_row(e, cfg)
+                rows[e]["pipeline"] = pipeline_row(e, pipeline_controller, cfg)
             else:
                 rows[e]["tracking"][c] = tracking(e, c, cfg)
             bar.update()
     return rows
+
+
+def _cell(t: dict) -> str:
+    if "drawn_rms_mm" not in t:
+        return f"failed: {t['error'][:70]}"
+    text = f"{t['drawn_rms_mm']:.2f}"
+    if t["contact_fraction"] < 0.99:
+        text += f" ({100 * t['contact_fraction']:.0f} % contact)"
+    if t.get("torque_limit_exceeded"):
+        text += f" (torque {t['max_torque_ratio']:.1f}x the limit: fails)"
+    return text
 
 
 def tables(result: dict) -> str:
@@ -153,9 +180,7 @@ def tables(result: dict) -> str:
     for e, r in rows.items():
         cells = []
         for c in controllers:
-            t = r["tracking"][c]
-            cells.append(f"{t['drawn_rms_mm']:.2f}" + ("" if t["contact_fraction"] >= 0.99 else f" ({100 * t['contact_fraction']:.0f} % contact)")
-                         if t["status"] == "ok" else f"failed: {t['error'][:60]}")
+            cells.append(_cell(r["tracking"][c]))
         body.append([f"{e}: {r['description']}"] + cells)
     text = ("Tracking: the 20 x 10 cm eight in 10 s, drawn RMS (ink against the commanded path at the same instant)\n\n"
             + markdown_table(head, body))
@@ -227,43 +252,46 @@ def figure(result: dict, path) -> None:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m experiments.realism", description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="output folder (new or empty, unless --overwrite)")
-    p.add_argument("--overwrite", action="store_true", help="write into a non-empty --out (this run's outputs are replaced)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a non-empty --out's contents with this run's, as a whole, once the run succeeded")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulated person in the pipeline rows, >= 0")
     p.add_argument("--effects", default=",".join(EFFECTS), help="comma-separated effects (default: all)")
     p.add_argument("--controllers", default=",".join(CONTROLLERS), help="comma-separated controllers (default: all)")
     p.add_argument("--no-pipeline", action="store_true", help="tracking rows only")
+    p.add_argument("--pipeline-controller", choices=tuple(CONTROLLERS), default=MAIN_JOB_CONTROLLER,
+                   help="controller of the pipeline rows (default: the main job's, %(default)s)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
+    return runio.cli_main(lambda: _main(args), errors=(ExperimentError,))
+
+
+def _main(args) -> int:
     t0 = time.perf_counter()
-    try:
-        effects = [e for e in args.effects.split(",") if e]
-        controllers = [c for c in args.controllers.split(",") if c]
-        bad = [e for e in effects if e not in EFFECTS] + [c for c in controllers if c not in CONTROLLERS]
-        if bad or not effects or not controllers:
-            raise ExperimentError(f"unknown or missing effects/controllers {bad}; expected effects from {list(EFFECTS)} "
-                                  f"and controllers from {list(CONTROLLERS)}")
-        if args.seed < 0:
-            raise ExperimentError(f"--seed must be >= 0; got {args.seed}")
-        out = prepare_out_dir(args.out, args.overwrite)
-        for name in OUTPUTS:
-            (out / name).unlink(missing_ok=True)
-        cfg = Config(seed=args.seed, record=False)
+    effects = [e for e in args.effects.split(",") if e]
+    controllers = [c for c in args.controllers.split(",") if c]
+    bad = [e for e in effects if e not in EFFECTS] + [c for c in controllers if c not in CONTROLLERS]
+    if bad or not effects or not controllers:
+        raise ExperimentError(f"unknown or missing effects/controllers {bad}; expected effects from {list(EFFECTS)} "
+                              f"and controllers from {list(CONTROLLERS)}")
+    if args.seed < 0:
+        raise ExperimentError(f"--seed must be >= 0; got {args.seed}")
+    cfg = Config(seed=args.seed, record=False)
+    with runio.RunFolder(args.out, overwrite=args.overwrite, expected_bytes=4e6) as folder:
         load = loadavg()
-        rows = run_ablation(effects, controllers, cfg, pipeline=not args.no_pipeline, progress=not args.quiet)
-        result = {"effects": rows, "controllers": controllers, "pipeline_controller": cfg.control, "seed": args.seed,
-                  "config": {k: getattr(cfg, k) for k in ("duration_s", "width_m", "height_m", "lobe", "lobe_scale", "control")},
-                  "about": __doc__.split("\n\n")[1], "loadavg_before": load}
+        rows = run_ablation(effects, controllers, cfg, pipeline=not args.no_pipeline, progress=not args.quiet,
+                            pipeline_controller=args.pipeline_controller)
+        result = {"effects": rows, "controllers": controllers, "pipeline_controller": args.pipeline_controller,
+                  "controller_settings": {c: CONTROLLERS[c] for c in controllers}, "seed": args.seed,
+                  "config": {k: getattr(cfg, k) for k in ("duration_s", "width_m", "height_m", "lobe", "lobe_scale")},
+                  "about": __doc__.split("\n\n")[1], "loadavg_before": load, "run_id": folder.id}
         result["dominant"] = {c: dominant(rows, c) if "ideal" in rows else None for c in controllers}
         text = tables(result)
-        figure(result, out / "realism.png")
-        write_text(out / "realism.md", text)
+        figure(result, folder.path("realism.png"))
+        runio.write_text(folder.path("realism.md"), text)
         result["runtime_s"] = time.perf_counter() - t0
-        write_json(out / "realism.json", result)
-    except ExperimentError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        runio.write_json(folder.path("realism.json"), result)
     print(text)
-    print(f"wrote {out}/realism.json, realism.md, realism.png in {result['runtime_s']:.0f} s")
+    print(f"wrote {folder.out}/realism.json, realism.md, realism.png, run.json (run {folder.id}) in {result['runtime_s']:.0f} s")
     return 0
 
 

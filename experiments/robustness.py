@@ -14,8 +14,8 @@ Each episode draws, from ``numpy.random.default_rng([seed, index])`` and nothing
 It then runs the main job's three methods (``experiments.figure_eight.pipeline``): DMP+ updated by
 Algorithm 1, DMP+ and DMP re-learned in batch, each drawn by the simulated iiwa, and records the
 drawn MSE (eq. 10 units, m^2), RMS and shape RMS (mm), the contact fraction and the status. An
-episode that fails (IK, lost ink, unstable simulation, ...) is recorded with its error and
-counted, never dropped. Because an episode depends only on ``(seed, index)`` and the workers run
+episode that fails (IK, lost ink, unstable simulation, a torque above the iiwa's limits, ...)
+is recorded with its error and counted, never dropped. Because an episode depends only on ``(seed, index)`` and the workers run
 one thread each, the numbers are identical for any number of workers.
 
 Engine: without ``--scheduler``, a Dask ``LocalCluster`` of ``--workers`` processes (one thread
@@ -28,7 +28,10 @@ every drawn parameter, every metric, and ``timing``, the only fields that differ
 ``summary.json`` (per-method quantiles; for each claim the fraction of finished episodes where it
 holds, and the same per condition), ``robustness.png`` (ECDFs per method and of the claim
 ratios) and ``worst_episode.rrd`` (Rerun recording of the episode with the largest update ink
-error, re-run in this process). ``--resume`` keeps the episodes already in ``episodes.jsonl``.
+error, re-run in this process), written as one set by ``runio.RunFolder`` (with ``run.json``).
+While the study runs, each finished episode is appended to ``episodes.partial.jsonl`` in DIR;
+``--resume`` keeps the episodes already in ``episodes.jsonl`` and in that journal (an
+interrupted study), and runs the rest.
 """
 
 from __future__ import annotations
@@ -43,12 +46,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ._common import ExperimentError, loadavg, markdown_table, prepare_out_dir, save_figure, write_json, write_text
-from .figure_eight import LOBES, METHODS, PLANTS, Config, LABELS
+import runio
+
+from ._common import ExperimentError, loadavg, markdown_table, save_figure
+from .figure_eight import DEFAULT_CONTROL, LABELS, LOBES, METHODS, PLANTS, Config
 
 #: bump when an episode's meaning changes; --resume refuses lines of another version
 STUDY_VERSION = 1
 OUTPUTS = ("episodes.jsonl", "summary.json", "robustness.png", "worst_episode.rrd", "summary.md")
+#: the journal of a study in progress, in --out beside the previous set: one line per finished episode,
+#: appended as they finish; an interrupted study leaves it for --resume, a complete one removes it
+JOURNAL = "episodes.partial.jsonl"
 #: the paper's claims, as ratios of drawn MSE: (name, numerator, denominator, bound)
 CLAIMS = (
     ("update_within_15pct_of_batch_dmpplus", "dmpplus_update", "dmpplus_batch", 1.15),
@@ -68,7 +76,7 @@ SCALE_LARGER = (1.15, 1.3)
 
 
 # ---------------------------------------------------------------- one episode
-def draw_episode(seed: int, index: int, plant: str = "realistic", control: str = Config.control):
+def draw_episode(seed: int, index: int, plant: str = "realistic", control: str | None = None):
     """``(Config, plant)`` of episode ``index``: person and adaptation first, then the plant variation."""
     from .figure_eight import sample_plant
 
@@ -114,11 +122,12 @@ def episode_metrics(res) -> dict:
             "cartesian_mse_m2": mse(res.adapted, res.rollouts[name]),
             "cartesian_rms_mm": rms_mm(res.rollouts[name], res.adapted),
             "max_torque_ratio": d.max_torque_ratio,
+            "torque_limit_exceeded": bool(d.torque_limit_exceeded),
         }
     return out
 
 
-def run_episode(seed: int, index: int, plant: str = "realistic", control: str = Config.control) -> dict:
+def run_episode(seed: int, index: int, plant: str = "realistic", control: str | None = None) -> dict:
     """One episode, as the line of ``episodes.jsonl``; a failure is returned with its error, not raised.
 
     Only ``timing`` depends on the machine; everything else is a function of the arguments.
@@ -137,6 +146,10 @@ def run_episode(seed: int, index: int, plant: str = "realistic", control: str = 
         rec["claims"] = claims_of(rec["methods"])
         rec["status"] = "ok"
         rec["error"] = None
+        over = [m for m in METHODS if res.drawings[m].torque_limit_exceeded]
+        if over:  # a real iiwa stops with a torque-limit fault: the episode failed, its metrics are kept to look at
+            rec["status"] = "failed"
+            rec["error"] = f"TorqueLimitError: production ({over[0]}): " + "; ".join(res.drawings[over[0]].notes)
         rtf = [res.drawings[m].realtime_factor for m in METHODS]
         sim_s = float(sum(res.drawings[m].sim_t[-1] - res.drawings[m].sim_t[0] for m in METHODS))
     except Exception as exc:  # noqa: BLE001 - every failure is a result of the study, recorded and counted
@@ -337,20 +350,28 @@ def _client(workers: int, scheduler: str | None):
     return Client(cluster), cluster
 
 
-def run_study(out: Path, episodes: int, seed: int = 0, workers: int = 2, scheduler: str | None = None,
-              resume: bool = False, plant: str = "realistic", control: str = Config.control,
-              progress: bool = True, record_worst: bool = True) -> dict:
-    """Run (or continue) the study in ``out``; returns the summary. See the module docstring."""
+def run_study(out: Path, stage: Path, episodes: int, seed: int = 0, workers: int = 2, scheduler: str | None = None,
+              resume: bool = False, plant: str = "realistic", control: str | None = None,
+              progress: bool = True, record_worst: bool = True, run_id: str | None = None) -> dict:
+    """Run (or continue) the study whose folder is ``out``, writing its outputs into ``stage``.
+
+    ``out`` holds the previous complete set (``episodes.jsonl``) and the journal of the study in
+    progress (``JOURNAL``, appended as episodes finish, so an interrupted study can resume);
+    ``stage`` is the run's staging folder (``runio.RunFolder``). Returns the summary.
+    """
     from dask.distributed import as_completed
     from tqdm import tqdm
 
     t0 = time.perf_counter()
     load_before = loadavg()
-    path = out / "episodes.jsonl"
-    done = read_episodes(path, seed, plant, control) if resume else {}
+    control = control or DEFAULT_CONTROL[plant]
+    journal = out / JOURNAL
+    done: dict[int, dict] = {}
+    if resume:
+        done = read_episodes(out / "episodes.jsonl", seed, plant, control) | read_episodes(journal, seed, plant, control)
     todo = [i for i in range(episodes) if i not in done]
-    with open(path, "w", encoding="utf-8") as fh:  # the kept episodes, then each new one as it finishes
-        fh.writelines(_line(done[i]) for i in sorted(done))
+    # the journal starts with the kept episodes, then takes each new one as it finishes
+    runio.write_text(journal, "".join(_line(done[i]) for i in sorted(done)))
     client = cluster = None
     bar = tqdm(total=len(todo), desc="robustness", unit="episode", disable=not progress)
     n_workers = 0
@@ -360,7 +381,7 @@ def run_study(out: Path, episodes: int, seed: int = 0, workers: int = 2, schedul
             n_workers = len(client.scheduler_info(n_workers=-1)["workers"])
             futures = client.map(run_episode, [seed] * len(todo), todo, [plant] * len(todo), [control] * len(todo), pure=False)
             n_failed = 0
-            with open(path, "a", encoding="utf-8") as fh:
+            with open(journal, "a", encoding="utf-8") as fh:
                 for fut in as_completed(futures):
                     rec = fut.result()
                     done[rec["index"]] = rec
@@ -377,7 +398,8 @@ def run_study(out: Path, episodes: int, seed: int = 0, workers: int = 2, schedul
             cluster.close()
     study_s = time.perf_counter() - t0
     recs = [done[i] for i in sorted(done) if i < episodes]
-    write_text(path, "".join(_line(done[i]) for i in sorted(done)))  # sorted: the same file for any worker count
+    # sorted by index: the same file for any number of workers (but the timing fields)
+    runio.write_text(stage / "episodes.jsonl", "".join(_line(done[i]) for i in sorted(done)))
     summary = summarise(recs)
     summary["study"] = {
         "seed": seed, "plant": plant, "control": control, "episodes": episodes, "ran_now": len(todo),
@@ -386,12 +408,13 @@ def run_study(out: Path, episodes: int, seed: int = 0, workers: int = 2, schedul
         "wall_s": study_s, "loadavg_before": load_before, "loadavg_after": loadavg(), "cpu_count": os.cpu_count(),
         "ranges": {"person": PERSON_RANGES, "scale_smaller": SCALE_SMALLER, "scale_larger": SCALE_LARGER, "lobes": LOBES},
     }
-    figure(recs, out / "robustness.png")
+    figure(recs, stage / "robustness.png")
     if record_worst:
-        summary["worst_episode"] = record_worst_episode(recs, out / "worst_episode.rrd", plant, control)
+        summary["worst_episode"] = record_worst_episode(recs, stage / "worst_episode.rrd", plant, control)
     summary["runtime_s"] = time.perf_counter() - t0
-    write_text(out / "summary.md", summary_markdown(summary))
-    write_json(out / "summary.json", summary)
+    summary["run_id"] = run_id
+    runio.write_text(stage / "summary.md", summary_markdown(summary))
+    runio.write_json(stage / "summary.json", summary)
     return summary
 
 
@@ -422,43 +445,45 @@ def main(argv=None) -> int:
     p.add_argument("--episodes", type=int, default=64, help="number of episodes (default %(default)s)")
     p.add_argument("--workers", type=int, default=None, help="LocalCluster worker processes (default: the machine's cores)")
     p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler, e.g. tcp://host:8786")
-    p.add_argument("--resume", action="store_true", help="keep the episodes already in DIR/episodes.jsonl, run the rest")
-    p.add_argument("--overwrite", action="store_true", help="write into a non-empty --out (the study starts afresh)")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the episodes already in DIR (episodes.jsonl, or the journal of an interrupted study), run the rest")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a non-empty --out's contents with this study's, once it succeeded (it starts afresh)")
     p.add_argument("--seed", type=int, default=0, help="study seed, >= 0 (episode i is seeded from (seed, i))")
     p.add_argument("--plant", choices=PLANTS, default="realistic", help="plant preset the variations are drawn around")
-    p.add_argument("--control", choices=("servo", "computed_torque"), default=Config.control, help="arm control")
+    p.add_argument("--control", choices=("servo", "computed_torque"), default=None,
+                   help="arm control (default: the plant's, as in the main job: experiments.figure_eight.DEFAULT_CONTROL)")
     p.add_argument("--no-recording", action="store_true", help="skip the Rerun recording of the worst episode")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
-    try:
-        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-        workers = cores if args.workers is None else args.workers
-        if args.episodes < 1:
-            raise ExperimentError(f"--episodes must be >= 1; got {args.episodes}")
-        if workers < 1:
-            raise ExperimentError(f"--workers must be >= 1; got {workers}")
-        if args.seed < 0:
-            raise ExperimentError(f"--seed must be >= 0; got {args.seed}")
-        if args.resume and args.overwrite:
-            raise ExperimentError("--resume keeps the episodes in --out and --overwrite discards them; pass one")
-        out = Path(args.out)
-        if args.resume and not (out / "episodes.jsonl").exists():
-            raise ExperimentError(f"--resume: {out / 'episodes.jsonl'} does not exist; start the study without --resume")
-        out = prepare_out_dir(out, overwrite=args.overwrite or args.resume)
-        if args.overwrite:
-            for name in OUTPUTS:
-                (out / name).unlink(missing_ok=True)
-        summary = run_study(out, args.episodes, seed=args.seed, workers=workers, scheduler=args.scheduler,
+    return runio.cli_main(lambda: _main(args), errors=(ExperimentError,))
+
+
+def _main(args) -> int:
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    workers = cores if args.workers is None else args.workers
+    if args.episodes < 1:
+        raise ExperimentError(f"--episodes must be >= 1; got {args.episodes}")
+    if workers < 1:
+        raise ExperimentError(f"--workers must be >= 1; got {workers}")
+    if args.seed < 0:
+        raise ExperimentError(f"--seed must be >= 0; got {args.seed}")
+    if args.resume and args.overwrite:
+        raise ExperimentError("--resume keeps the episodes in --out and --overwrite discards them; pass one")
+    out = Path(args.out)
+    if args.resume and not ((out / "episodes.jsonl").exists() or (out / JOURNAL).exists()):
+        raise ExperimentError(f"--resume: {out} holds no episodes.jsonl (nor {JOURNAL}); start the study without --resume")
+    expected = 16e6 + 8e3 * args.episodes  # the recording (~6 MB), the figure, ~3 KB per episode line; room to spare
+    with runio.RunFolder(out, overwrite=args.overwrite or args.resume, expected_bytes=expected) as folder:
+        summary = run_study(out, folder.dir, args.episodes, seed=args.seed, workers=workers, scheduler=args.scheduler,
                             resume=args.resume, plant=args.plant, control=args.control, progress=not args.quiet,
-                            record_worst=not args.no_recording)
-    except ExperimentError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+                            record_worst=not args.no_recording, run_id=folder.id)
+    (out / JOURNAL).unlink(missing_ok=True)  # the set is complete: its episodes.jsonl holds every line
     print(summary_markdown(summary))
     s = summary["study"]
     print(f"{s['ran_now']} episodes run now on {s['workers']} workers in {s['wall_s']:.1f} s "
           f"(load before {s['loadavg_before']}); wrote {out}/episodes.jsonl, summary.json, summary.md, robustness.png"
-          + ("" if args.no_recording else ", worst_episode.rrd"))
+          + ("" if args.no_recording else ", worst_episode.rrd") + f", run.json (run {folder.id})")
     return 0
 
 

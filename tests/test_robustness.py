@@ -62,6 +62,17 @@ def test_one_worker_on_an_existing_scheduler_gives_the_same_numbers_and_resumes(
     assert _without_timing(one) == _without_timing(_lines(two_workers / "episodes.jsonl"))
 
 
+def test_resume_after_an_interruption_keeps_the_journal_and_completes_the_set(two_workers, tmp_path):
+    lines = (two_workers / "episodes.jsonl").read_text().splitlines(keepends=True)
+    (tmp_path / rb.JOURNAL).write_text(lines[1] + lines[0] + lines[2][: len(lines[2]) // 2])  # killed mid-write
+    assert rb.main(["--out", str(tmp_path), "--episodes", "2", "--resume", "--plant", PLANT, "--quiet", "--no-recording"]) == 0
+    assert not (tmp_path / rb.JOURNAL).exists()
+    assert (tmp_path / "episodes.jsonl").read_text() == "".join(lines[:2])  # kept as they were, sorted
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["study"]["ran_now"] == 0 and summary["episodes"] == 2 and summary["run_id"]
+    assert (tmp_path / "run.json").exists()
+
+
 def test_failed_episode_is_recorded_and_counted(monkeypatch):
     from experiments import figure_eight
 
@@ -105,6 +116,6 @@ def test_bad_arguments_are_refused(tmp_path, capsys):
     assert rb.main(["--out", str(tmp_path / "a"), "--episodes", "0"]) == 2
     assert "--episodes must be >= 1" in capsys.readouterr().err
     assert rb.main(["--out", str(tmp_path / "b"), "--resume"]) == 2
-    assert "does not exist" in capsys.readouterr().err
+    assert "holds no episodes.jsonl" in capsys.readouterr().err
     assert rb.main(["--out", str(tmp_path / "c"), "--scheduler", "tcp://127.0.0.1:9", "--episodes", "1"]) == 2
     assert "cannot connect" in capsys.readouterr().err
