@@ -71,6 +71,8 @@ PERSON_RANGES = {
     "duration_s": (8.0, 12.0),
     "partial_slowdown": (1.0, 1.5),
 }
+#: how long to try to reach an existing --scheduler (s)
+CONNECT_TIMEOUT_S = 10
 SCALE_SMALLER = (0.5, 0.85)
 SCALE_LARGER = (1.15, 1.3)
 
@@ -342,7 +344,7 @@ def _client(workers: int, scheduler: str | None):
 
     if scheduler:
         try:
-            return Client(scheduler, timeout="20s"), None
+            return Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s"), None
         except OSError as exc:
             raise ExperimentError(f"--scheduler {scheduler}: cannot connect ({exc}); expected a running Dask scheduler") from None
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,

@@ -22,16 +22,16 @@ def _without_timing(recs):
 @pytest.fixture(scope="module")
 def two_workers(tmp_path_factory):
     out = tmp_path_factory.mktemp("rob2")
-    assert rb.main(["--out", str(out), "--episodes", "3", "--workers", "2", "--plant", PLANT, "--quiet"]) == 0
+    assert rb.main(["--out", str(out), "--episodes", "2", "--workers", "2", "--plant", PLANT, "--quiet"]) == 0
     return out
 
 
 def test_study_writes_its_outputs(two_workers):
     out = two_workers
     recs = _lines(out / "episodes.jsonl")
-    assert [r["index"] for r in recs] == [0, 1, 2]
+    assert [r["index"] for r in recs] == [0, 1]
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["episodes"] == 3 and summary["finished"] + summary["failed"] == 3
+    assert summary["episodes"] == 2 and summary["finished"] + summary["failed"] == 2
     assert summary["study"]["workers"] == 2
     ok = [r for r in recs if r["status"] == "ok"]
     for name, *_ in rb.CLAIMS:  # the fractions are those of the lines
@@ -51,20 +51,20 @@ def test_one_worker_on_an_existing_scheduler_gives_the_same_numbers_and_resumes(
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         addr = cluster.scheduler_address
         common = ["--out", str(tmp_path), "--scheduler", addr, "--plant", PLANT, "--quiet", "--no-recording"]
-        assert rb.main(common + ["--episodes", "2"]) == 0
+        assert rb.main(common + ["--episodes", "1"]) == 0
         first = _lines(tmp_path / "episodes.jsonl")
-        assert rb.main(common + ["--episodes", "3"]) == 2  # a non-empty --out needs --resume or --overwrite
-        assert rb.main(common + ["--episodes", "3", "--resume"]) == 0
+        assert rb.main(common + ["--episodes", "2"]) == 2  # a non-empty --out needs --resume or --overwrite
+        assert rb.main(common + ["--episodes", "2", "--resume"]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["study"]["ran_now"] == 1 and summary["study"]["workers"] == 1
     one = _lines(tmp_path / "episodes.jsonl")
-    assert one[:2] == first  # resumed episodes are kept as they were, timing included
+    assert one[:1] == first  # resumed episodes are kept as they were, timing included
     assert _without_timing(one) == _without_timing(_lines(two_workers / "episodes.jsonl"))
 
 
 def test_resume_after_an_interruption_keeps_the_journal_and_completes_the_set(two_workers, tmp_path):
     lines = (two_workers / "episodes.jsonl").read_text().splitlines(keepends=True)
-    (tmp_path / rb.JOURNAL).write_text(lines[1] + lines[0] + lines[2][: len(lines[2]) // 2])  # killed mid-write
+    (tmp_path / rb.JOURNAL).write_text(lines[1] + lines[0] + lines[1][:40])  # killed while writing a line
     assert rb.main(["--out", str(tmp_path), "--episodes", "2", "--resume", "--plant", PLANT, "--quiet", "--no-recording"]) == 0
     assert not (tmp_path / rb.JOURNAL).exists()
     assert (tmp_path / "episodes.jsonl").read_text() == "".join(lines[:2])  # kept as they were, sorted
@@ -112,7 +112,8 @@ def test_resume_ignores_a_torn_last_line_and_refuses_another_study(tmp_path):
         rb.read_episodes(path, 1, "ideal", "servo")
 
 
-def test_bad_arguments_are_refused(tmp_path, capsys):
+def test_bad_arguments_are_refused(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(rb, "CONNECT_TIMEOUT_S", 1)
     assert rb.main(["--out", str(tmp_path / "a"), "--episodes", "0"]) == 2
     assert "--episodes must be >= 1" in capsys.readouterr().err
     assert rb.main(["--out", str(tmp_path / "b"), "--resume"]) == 2
