@@ -1,0 +1,101 @@
+"""Goal generalisation: scaling the learned shape to a new start/goal, and a non-zero final velocity.
+
+Arrays of samples are ``(P, D)``.
+
+**Scaling** (``scaling=`` option of :class:`~dmpplus.DMP` / :class:`~dmpplus.DMPPlus`). The
+transformation system of eq. (1) is linear, so driving it with ``M f`` (and starting with the
+scaled velocity ``M z0``) from a new start ``y0`` to a new goal ``g`` reproduces exactly the
+demonstration mapped by ``y = y0 + M (y_d - y0_d)`` whenever ``M (g_d - y0_d) = g - y0``.
+The choices of ``M``:
+
+- ``"none"`` (default): ``M = I``, today's behaviour: a new goal does not scale the shape, the
+  spring pulls the learned shape towards it.
+- ``"amplitude"``: ``M = diag((g - y0) / (g_d - y0_d))`` per dimension, the amplitude scaling of
+  Ijspeert et al. (2013), Neural Computation 25, eq. (2.1)-(2.2) and Schaal's ``dcp.m``. A
+  dimension whose demonstrated displacement is (numerically) zero keeps ``M_ii = 1`` (``dcp.m``
+  would divide by zero); a goal on the other side mirrors that dimension.
+- ``"rotation"``: ``M = s R``, ``R`` the rotation of the demonstrated start-goal vector onto
+  the new one in the plane they span and ``s`` the ratio of their lengths: the shape is turned
+  and scaled as a whole (no mirroring: ``det R = +1``), well defined when a single dimension's
+  displacement is near zero. This is the spatial scaling of Koutras & Doulgeri (2020), "A
+  novel DMP formulation for global and frame independent spatial scaling in the task space",
+  RO-MAN, applied to the forcing term. If the demonstrated displacement vector itself is zero
+  (a closed movement), ``M = I``. In 1-D, rotation is amplitude scaling.
+
+**Final velocity** (``goal_velocity=`` of ``rollout``/``stepper``; ``final_velocity=True`` to
+learn it). Kober, Mülling, Krömer, Lampert, Schölkopf, Peters (2010), "Movement templates for
+learning of hitting and batting", ICRA, eq. (2) and Mülling et al. (2013), IJRR 32(3), eq. (4):
+the goal moves, ``g_m(t) = g - g' (tau - t)``, reaching ``g`` at ``t = tau`` with velocity
+``g'``, and the damping acts on the velocity relative to it::
+
+    tau dz/dt = alpha_z (beta_z (g_m - y) + tau g' - z) + f
+
+With ``e = y - g`` this is eq. (1) with the known extra drive
+``alpha_z tau g' (1 + beta_z (t/tau - 1))`` (:func:`moving_goal_drive`), so the same linear
+filter reproduces it. With ``g' = 0`` the drive is zero and everything equals today's model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import DMPError
+
+SCALINGS = ("none", "amplitude", "rotation")
+#: A displacement below this fraction of the demonstration's extent counts as zero.
+DEGENERATE_RTOL = 1e-8
+
+
+def rotation_onto(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The rotation ``(D, D)`` in the plane of unit vectors ``a`` and ``b`` that maps ``a`` onto ``b``.
+
+    ``R = I + K + K^2 / (1 + a.b)`` with ``K = b a^T - a b^T`` (a proper rotation, ``det = +1``);
+    for ``b = -a`` (the other side) a rotation by pi in the plane of ``a`` and the axis least
+    aligned with it.
+    """
+    d = a.shape[0]
+    c = float(a @ b)
+    if c > -1.0 + 1e-9:
+        k = np.outer(b, a) - np.outer(a, b)
+        return np.eye(d) + k + (k @ k) / (1.0 + c)
+    e = np.zeros(d)
+    e[int(np.argmin(np.abs(a)))] = 1.0
+    u = e - (e @ a) * a
+    u /= np.linalg.norm(u)
+    return np.eye(d) - 2.0 * np.outer(a, a) - 2.0 * np.outer(u, u)
+
+
+def scaling_matrix(mode: str, start_d, goal_d, start, goal, extent) -> np.ndarray | None:
+    """``M`` of the module docstring, ``(D, D)``; ``None`` for ``"none"`` (identity, no work).
+
+    ``start_d``/``goal_d`` are the demonstration's, ``start``/``goal`` the playback's, ``extent``
+    ``(D,)`` the demonstration's range per dimension (for the zero-displacement test).
+    """
+    if mode not in SCALINGS:
+        raise DMPError(f"scaling must be one of {SCALINGS}; got {mode!r}")
+    if mode == "none":
+        return None
+    a = np.asarray(goal_d, float) - np.asarray(start_d, float)
+    b = np.asarray(goal, float) - np.asarray(start, float)
+    scale = np.maximum(np.asarray(extent, float), np.abs(a))
+    zero = np.abs(a) <= DEGENERATE_RTOL * np.where(scale > 0, scale, 1.0)
+    d = a.shape[0]
+    if mode == "amplitude" or d == 1:
+        return np.diag(np.where(zero, 1.0, b / np.where(zero, 1.0, a)))
+    na = np.linalg.norm(a)
+    if na <= DEGENERATE_RTOL * max(float(np.linalg.norm(scale)), 1e-300):
+        return np.eye(d)
+    nb = np.linalg.norm(b)
+    if nb == 0.0:
+        return np.zeros((d, d))  # goal at the start: the shape shrinks to the point
+    return (nb / na) * rotation_onto(a / na, b / nb)
+
+
+def moving_goal_drive(u: np.ndarray, tau: float, goal_velocity: np.ndarray, alpha_z: float, beta_z: float) -> np.ndarray:
+    """Extra drive of the moving goal (Kober et al. 2010) at normalised times ``u = t / tau``: ``(P, D)``.
+
+    ``alpha_z (beta_z (g_m - g) + tau g')`` with ``g_m - g = g' (t - tau)``, for all ``t`` (after
+    the movement the goal keeps moving at ``g'``, so the velocity stays ``g'``).
+    """
+    u = np.asarray(u, dtype=float)
+    return (alpha_z * tau) * (1.0 + beta_z * (u - 1.0))[:, None] * np.asarray(goal_velocity, float)[None, :]
