@@ -236,53 +236,59 @@ def evaluate(terms: Sequence[CouplingTerm], y: np.ndarray, yd: np.ndarray) -> tu
 
 
 def closed_loop_rollout(model, coupling, t=None, *, start=None, goal=None, duration=None, start_velocity=None,
-                        substeps: int = 1) -> np.ndarray:
-    """Reproduce a fitted DMP/DMP+ with coupling terms in the loop (explicit Euler of eq. (1), per step).
+                        max_step=None, goal_velocity=None) -> np.ndarray:
+    """Reproduce a fitted DMP/DMP+ with coupling terms in the loop: explicit Euler of eq. (1), node by node.
 
-    Per step ``k`` (size ``dt_k``, ``a = dt_k / tau``)::
+    The nodes are the open-loop rollout's (the model's own step ``h = a tau``, ``a = dt / T``,
+    finer with ``max_step``), and the output at ``t`` is the same cubic Hermite interpolant of
+    the node states (:func:`dmpplus.dynamics.sample_nodes`). Per node ``k``::
 
-        z[k+1] = z[k] + a * (alpha_z (beta_z (g - y[k]) - z[k]) + f(x_k) + tau^2 c_a)
-        y[k+1] = y[k] + dt_k * (z[k] / tau + c_v)
+        z[k+1] = z[k] + a * (alpha_z (beta_z (g - y[k]) - z[k]) + f_k + tau^2 c_a)
+        y[k+1] = y[k] + a * z[k] + h * c_v
 
     where ``c_a`` / ``c_v`` are the summed acceleration / velocity terms evaluated at
-    ``(y[k], z[k] / tau)`` (the velocity terms modulate the DMP's own velocity ``z / tau``). Without terms this is the open-loop Euler recursion of
-    :meth:`~dmpplus.DMPPlus.rollout` on the same grid. ``t`` defaults to the training grid;
-    ``substeps`` divides every step evenly (the output stays on ``t``). Returns ``(P, D)``
-    (``(P,)`` for a 1-D model).
+    ``(y[k], z[k] / tau)`` (the velocity terms modulate the DMP's own velocity ``z / tau``).
+    Without terms this equals :meth:`~dmpplus.DMPPlus.rollout` with the same arguments (to
+    rounding). Arguments as ``rollout``. Returns ``(P, D)`` (``(P,)`` for a 1-D model).
     """
+    from .dynamics import euler_step, sample_nodes
+    from .generalization import playback
+
     s = model._require_fitted("closed_loop_rollout")
     d = s["weights"].shape[1]
     terms = _as_terms(coupling, d)
-    substeps = v.kernel_count(substeps, "substeps", minimum=1)
     if t is None:
         t = model.training_times
         if duration is None:
             duration = s["duration"]
-    t = v.time_vector(t, min_samples=2)
+    t = v.time_vector(t, min_samples=1 if duration is not None else 2)
     tau = float(t[-1] - t[0]) if duration is None else v.positive_float(duration, "duration")
     y0, g, z0 = model._endpoints(s, start, goal, start_velocity, tau)
-    # the integration times: every output step split into `substeps`
-    fine = (t[:-1, None] + np.diff(t)[:, None] * (np.arange(substeps) / substeps)[None, :]).ravel()
-    fine = np.append(fine, t[-1])
-    from .dynamics import phase
-
-    drive = model._drive(phase(fine - t[0], tau, model.alpha_x), s)
+    play, z0 = playback(model, s, y0, g, z0, start_velocity is not None, goal_velocity, tau)
+    n_sub = model._substeps(s, tau, max_step)
+    a = model._node_step(s, n_sub)
+    h = a * tau
+    q = (t - t[0]) / h
+    q_last = float(q[-1])
+    on_node = abs(q_last - round(q_last)) <= 1e-6 * max(1.0, round(q_last))
+    n_nodes = max((int(round(q_last)) + 1) if on_node else (int(np.floor(q_last)) + 3), 3)
+    model._check_step(model._node_step(s), s["n_samples"], "rollout")
+    f = model._node_drive(s, n_nodes - 1, n_sub)
+    if play is not None:
+        f = play.apply(f, np.arange(f.shape[0]) * a)
+    nodes = np.empty((n_nodes, d))
     y, z = np.array(y0, dtype=float), np.array(z0, dtype=float)
-    out = np.empty((t.shape[0], d))
-    out[0] = y
-    steps = np.diff(fine)
-    az, bz = model.alpha_z, model.beta_z
-    for k in range(steps.shape[0]):
-        a = steps[k] / tau
-        if terms:
-            c_acc, c_vel = evaluate(terms, y, z / tau)
-        else:
-            c_acc = c_vel = 0.0
-        y, z = y + steps[k] * (z / tau + c_vel), z + a * (az * (bz * (g - y) - z) + drive[k] + tau * tau * c_acc)
-        if (k + 1) % substeps == 0:
-            out[(k + 1) // substeps] = y
-    if not np.all(np.isfinite(out)):
-        raise DMPError("the coupled rollout diverged (non-finite state); lower the coupling gains or add substeps")
+    nodes[0] = y
+    az, bz, tau2 = model.alpha_z, model.beta_z, tau * tau
+    for k in range(n_nodes - 1):
+        c_acc, c_vel = evaluate(terms, y, z / tau) if terms else (0.0, None)
+        y, z = euler_step(y, z, f[k], g, a, az, bz, tau2 * c_acc if terms else 0.0)
+        if c_vel is not None:
+            y = y + h * c_vel
+        nodes[k + 1] = y
+    if not np.all(np.isfinite(nodes)):
+        raise DMPError("the coupled rollout diverged (non-finite state); lower the coupling gains or the max_step")
+    out = sample_nodes(nodes, q)
     return out[:, 0] if s["one_dim"] else out
 
 

@@ -99,3 +99,72 @@ def moving_goal_drive(u: np.ndarray, tau: float, goal_velocity: np.ndarray, alph
     """
     u = np.asarray(u, dtype=float)
     return (alpha_z * tau) * (1.0 + beta_z * (u - 1.0))[:, None] * np.asarray(goal_velocity, float)[None, :]
+
+
+class Playback:
+    """How one playback changes the learned drive: ``M f`` and a goal-velocity drive (see the module docstring).
+
+    ``apply(f, u)`` maps the drive ``f`` ``(K, D)`` at normalised node times ``u`` ``(K,)``.
+    """
+
+    __slots__ = ("matrix", "velocity_drive", "alpha_z", "beta_z")
+
+    def __init__(self, matrix, velocity_drive, alpha_z: float, beta_z: float) -> None:
+        self.matrix = matrix  # (D, D) or None
+        self.velocity_drive = velocity_drive  # (D,): tau g' minus what the drive already holds, or None
+        self.alpha_z, self.beta_z = alpha_z, beta_z
+
+    def apply(self, f: np.ndarray, u: np.ndarray) -> np.ndarray:
+        out = f if self.matrix is None else f @ self.matrix.T
+        if self.velocity_drive is not None:
+            out = out + moving_goal_drive(u, 1.0, self.velocity_drive, self.alpha_z, self.beta_z)
+        return out
+
+
+def playback(model, s, y0, g, z0, start_velocity_given: bool, goal_velocity, tau: float):
+    """``(Playback or None, z0)`` for a playback from ``y0`` to ``g`` over ``tau`` s (``None``: today's drive).
+
+    The learned final velocity (``final_velocity=True``) is already in the model's drive, as the
+    scaled velocity ``T g'_d``; a ``goal_velocity`` (units/s) replaces it by ``tau g'``. With
+    scaling, the initial scaled velocity ``z0`` is mapped by ``M`` unless a start velocity was given.
+    """
+    from . import _validation as v
+
+    mode = getattr(model, "scaling", "none")
+    moved = y0 is not s["start"] or g is not s["goal"]
+    matrix = None
+    if mode != "none" and moved:
+        extent = np.ptp(model._training_reproduction(), axis=0)
+        matrix = scaling_matrix(mode, s["start"], s["goal"], y0, g, extent)
+    drive = None
+    if goal_velocity is not None:
+        d = s["weights"].shape[1]
+        gv = v.point(goal_velocity, d, "goal_velocity")
+        held = np.zeros(d) if s.get("goal_velocity") is None else s["duration"] * s["goal_velocity"]
+        if matrix is not None:
+            held = matrix @ held
+        drive = tau * gv - held
+        if not np.any(drive):
+            drive = None
+    if matrix is None and drive is None:
+        return None, z0
+    if matrix is not None and not start_velocity_given:
+        z0 = matrix @ z0
+    return Playback(matrix, drive, model.alpha_z, model.beta_z), z0
+
+
+def subtract_final_velocity(f: np.ndarray, y: np.ndarray, dt: float, duration: float, alpha_z: float, beta_z: float):
+    """Targets of eq. (7) net of the moving goal's drive for the demonstrated final velocity (Kober et al. 2010).
+
+    ``g'_d = (y[-1] - y[-2]) / dt`` (the last forward difference, which the Euler reproduction
+    follows exactly). Returns ``(f - drive, g'_d)``; ``f`` ``(P-2, D)`` at samples ``0..P-3``.
+    """
+    gv = (y[-1] - y[-2]) / dt
+    u = np.arange(f.shape[0]) * (dt / duration)
+    return f - moving_goal_drive(u, duration, gv, alpha_z, beta_z), gv
+
+
+def learned_velocity_drive(x: np.ndarray, s, alpha_x: float, alpha_z: float, beta_z: float) -> np.ndarray:
+    """The moving goal's drive for the learned final velocity at phases ``x`` (``u = -ln(x) / alpha_x``)."""
+    u = -np.log(np.maximum(x, np.finfo(float).tiny)) / alpha_x
+    return moving_goal_drive(u, s["duration"], s["goal_velocity"], alpha_z, beta_z)

@@ -22,7 +22,7 @@ VERSION = 1
 _ARRAYS = ("centers", "widths", "weights", "biases", "start", "goal", "z0")
 _SCALARS = {"t0": float, "dt": float, "duration": float, "n_samples": int, "one_dim": bool}
 #: Written only when present: what an update adds.
-_OPTIONAL = {"updated_kernels": np.int64, "spring_offset": float}
+_OPTIONAL = {"updated_kernels": np.int64, "spring_offset": float, "goal_velocity": float}
 #: Loaders of further model kinds in the same format, registered by the modules defining them
 #: (``dmpplus.rhythmic``), so this module never imports them: ``kind -> loader(data, source, expected)``.
 _KIND_LOADERS: dict[str, Any] = {}
@@ -128,7 +128,7 @@ def _check_state(state: dict, cls, kind: str, source: str) -> None:
     if state.get("biases") is not None and state["biases"].shape != w.shape:
         bad("parameter shapes disagree")
     d = w.shape[1]
-    for k in ("start", "goal", "z0", "spring_offset"):
+    for k in ("start", "goal", "z0", "spring_offset", "goal_velocity"):
         if state.get(k) is not None and state[k].shape != (d,):
             bad(f"{k!r} must have {d} entries, like the weights")
     if state["one_dim"] and d != 1:

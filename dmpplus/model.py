@@ -15,6 +15,7 @@ from . import _validation as v
 from .dynamics import euler_step, euler_step_limit, forcing_targets, hermite, integrate, phase, sample_nodes
 from .dynamics import max_step as accepted_step
 from .errors import DMPError
+from .generalization import SCALINGS, learned_velocity_drive, playback, subtract_final_velocity
 from .kernels import CHUNK_ROWS, gaussian_basis, place_kernels, truncated_basis, truncation_radius
 from .regression import global_least_squares, lwr_with_bias, lwr_without_bias
 
@@ -40,8 +41,16 @@ class _MovementPrimitive:
         alpha_z: float = 25.0,
         beta_z: float | None = None,
         alpha_x: float | None = None,
+        scaling: str = "none",
+        final_velocity: bool = False,
     ) -> None:
         self._n_kernels_config = v.kernel_count(n_kernels)
+        if scaling not in SCALINGS:
+            raise DMPError(f"scaling must be one of {SCALINGS} (see dmpplus.generalization); got {scaling!r}")
+        if not isinstance(final_velocity, bool):
+            raise DMPError(f"final_velocity must be True or False; got {final_velocity!r}")
+        self.scaling = scaling  # goal generalisation (dmpplus.generalization)
+        self.final_velocity = final_velocity  # learn the demonstration's final velocity (Kober et al. 2010)
         self.width = v.positive_float(self.default_width if width is None else width, "width (S of eq. 11)")
         if fit not in FIT_MODES:
             raise DMPError(f"fit must be one of {FIT_MODES}; got {fit!r}")
@@ -119,6 +128,9 @@ class _MovementPrimitive:
             "alpha_z": self.alpha_z,
             "beta_z": self.beta_z,
             "alpha_x": self.alpha_x,
+            # issue 12 options, written only when not at their defaults (default files stay as they were)
+            **({"scaling": self.scaling} if self.scaling != "none" else {}),
+            **({"final_velocity": True} if self.final_velocity else {}),
         }
 
     def get_params(self) -> dict[str, Any]:
@@ -147,6 +159,8 @@ class _MovementPrimitive:
         """
         from .online import partial_fit
 
+        if self.final_velocity:
+            raise DMPError("partial_fit does not learn a final velocity; use fit() with final_velocity=True")
         return partial_fit(self, t_chunk, y_chunk, duration=duration, goal=goal, forgetting=forgetting)
 
     @property
@@ -166,6 +180,8 @@ class _MovementPrimitive:
         offset = s.get("spring_offset")
         if offset is not None:
             f += (self.alpha_z * self.beta_z) * (x >= self.phase_end * (1.0 - 1e-9))[:, None] * offset
+        if s.get("goal_velocity") is not None:  # a learned final velocity: the moving goal's drive
+            f += learned_velocity_drive(x, s, self.alpha_x, self.alpha_z, self.beta_z)
         return f
 
     # ------------------------------------------------------------------ kernels (overridden)
@@ -195,6 +211,9 @@ class _MovementPrimitive:
         self._check_step(dt / duration, t.shape[0], "fit")
         goal = y2[-1].copy()
         f, z0 = forcing_targets(y2, dt, duration, goal, self.alpha_z, self.beta_z)
+        goal_velocity = None
+        if self.final_velocity:  # Kober et al. (2010): learn net of the moving goal (dmpplus.generalization)
+            f, goal_velocity = subtract_final_velocity(f, y2, dt, duration, self.alpha_z, self.beta_z)
         x = phase(np.arange(f.shape[0]) * dt, duration, self.alpha_x)
         centers, widths = place_kernels(self._n_kernels_config, self.alpha_x, self.width)
         weights, biases = self._regress(x, f, centers, widths)
@@ -212,6 +231,8 @@ class _MovementPrimitive:
             "n_samples": int(t.shape[0]),
             "one_dim": bool(was_1d),
         }
+        if goal_velocity is not None:
+            self._state["goal_velocity"] = goal_velocity
         self._online = None  # a batch fit ends any online (partial_fit) learning
         self._after_fit()
         return self
@@ -266,12 +287,17 @@ class _MovementPrimitive:
                 f"use at least {need} samples over the movement (got {n_samples}), or smaller alpha_z/beta_z"
             )
 
-    def _nodes(self, s, n_nodes: int, y0, z0, g, n_sub: int = 1) -> np.ndarray:
-        """Euler states ``y`` at nodes ``0..n_nodes-1`` ``(n_nodes, D)`` for the given endpoints."""
-        default = y0 is s["start"] and z0 is s["z0"] and g is s["goal"]
+    def _nodes(self, s, n_nodes: int, y0, z0, g, n_sub: int = 1, play=None) -> np.ndarray:
+        """Euler states ``y`` at nodes ``0..n_nodes-1`` ``(n_nodes, D)`` for the given endpoints.
+
+        ``play`` (:class:`dmpplus.generalization.Playback`) scales the drive and adds a goal velocity.
+        """
+        default = y0 is s["start"] and z0 is s["z0"] and g is s["goal"] and play is None
         if default and n_sub == 1 and n_nodes <= s["n_samples"]:
             return self._training_reproduction()[:n_nodes]
         f = self._node_drive(s, max(n_nodes - 2, 0), n_sub)
+        if play is not None:
+            f = play.apply(f, np.arange(f.shape[0]) * self._node_step(s, n_sub))
         return integrate(f, y0, z0, g, self._node_step(s, n_sub), self.alpha_z, self.beta_z, n_nodes)
 
     def _training_reproduction(self) -> np.ndarray:
@@ -343,7 +369,8 @@ class _MovementPrimitive:
         return max(1, n)
 
     def rollout(
-        self, t=None, *, start=None, goal=None, duration=None, start_velocity=None, max_step=None
+        self, t=None, *, start=None, goal=None, duration=None, start_velocity=None, max_step=None,
+        goal_velocity=None, coupling=None,
     ) -> np.ndarray:
         """Reproduce the movement at times ``t``: explicit Euler of eq. (1) on the model's own step.
 
@@ -368,10 +395,21 @@ class _MovementPrimitive:
         solution that departs from it (by 0.4 mm on the 10 s figure eight at dt / 4). A finer
         ``max_step`` integrates eq. (1) more closely instead. Returns ``(P, D)``, or ``(P,)`` if
         fitted on a 1-D demonstration.
+
+        ``goal_velocity`` (units/s) ends the movement at that velocity (Kober et al. 2010; default:
+        the learned one, 0 unless ``final_velocity=True``); the ``scaling`` option maps the shape
+        to a new start/goal (:mod:`dmpplus.generalization`). ``coupling``: one or more
+        :mod:`dmpplus.coupling` terms, integrated in closed loop on the same nodes
+        (:func:`dmpplus.coupling.closed_loop_rollout`).
         """
         s = self._require_fitted("rollout")
+        if coupling is not None:
+            from .coupling import closed_loop_rollout
+
+            return closed_loop_rollout(self, coupling, t, start=start, goal=goal, duration=duration,
+                                       start_velocity=start_velocity, max_step=max_step, goal_velocity=goal_velocity)
         if (t is None and duration is None and start is None and goal is None and start_velocity is None
-                and max_step is None):
+                and max_step is None and goal_velocity is None):
             y = self._training_reproduction().copy()
             return y[:, 0] if s["one_dim"] else y
         if t is None:
@@ -381,6 +419,7 @@ class _MovementPrimitive:
         t = v.time_vector(t, min_samples=1 if duration is not None else 2)
         tau = float(t[-1] - t[0]) if duration is None else v.positive_float(duration, "duration")
         y0, g, z0 = self._endpoints(s, start, goal, start_velocity, tau)
+        play, z0 = playback(self, s, y0, g, z0, start_velocity is not None, goal_velocity, tau)
         n_sub = self._substeps(s, tau, max_step)
         h = self._node_step(s, n_sub) * tau  # node spacing in playback seconds
         q = (t - t[0]) / h
@@ -394,17 +433,33 @@ class _MovementPrimitive:
             "a shorter time span, a longer duration or a larger max_step",
         )
         self._check_step(self._node_step(s), s["n_samples"], "rollout")
-        nodes = self._nodes(s, n_nodes, y0, z0, g, n_sub)
+        nodes = self._nodes(s, n_nodes, y0, z0, g, n_sub, play)
         y = sample_nodes(nodes, q)
         return y[:, 0] if s["one_dim"] else y
 
-    def stepper(self, *, start=None, goal=None, duration=None, start_velocity=None, max_step=None) -> "DMPStepper":
+    def stepper(self, *, start=None, goal=None, duration=None, start_velocity=None, max_step=None,
+                goal_velocity=None) -> "DMPStepper":
         """A closed-loop integrator on the model's own step, with a coupling term (see :class:`DMPStepper`)."""
         s = self._require_fitted("stepper")
         tau = s["duration"] if duration is None else v.positive_float(duration, "duration")
         y0, g, z0 = self._endpoints(s, start, goal, start_velocity, tau)
+        play, z0 = playback(self, s, y0, g, z0, start_velocity is not None, goal_velocity, tau)
         self._check_step(self._node_step(s), s["n_samples"], "stepper")
-        return DMPStepper(self, y0, z0, g, tau, self._substeps(s, tau, max_step))
+        return DMPStepper(self, y0, z0, g, tau, self._substeps(s, tau, max_step), play)
+
+    # ------------------------------------------------------------------ parameter vector, via-points
+    @property
+    def parameters(self) -> np.ndarray:
+        """Learned weights (and DMP+ biases) as one flat vector; see :mod:`dmpplus.parameters`."""
+        from .parameters import parameter_vector
+
+        return parameter_vector(self)
+
+    def with_parameters(self, vec):
+        """A copy with the flat parameter vector replaced (as :attr:`parameters` lays it out)."""
+        from .parameters import with_parameters
+
+        return with_parameters(self, vec)
 
     # ------------------------------------------------------------------ persistence
     def save(self, path) -> None:
@@ -438,8 +493,9 @@ class DMPStepper:
     #: At most this many model steps per call (a per-step Python loop; refuse rather than hang).
     max_steps_per_call: ClassVar[int] = 2_000_000
 
-    def __init__(self, model: _MovementPrimitive, y0, z0, goal, duration: float, n_sub: int = 1) -> None:
+    def __init__(self, model: _MovementPrimitive, y0, z0, goal, duration: float, n_sub: int = 1, play=None) -> None:
         self._model = model
+        self._play = play  # scaling / goal velocity of this playback (dmpplus.generalization)
         self._s = model._state
         self.goal = np.array(goal, dtype=float)
         self.duration = float(duration)
@@ -451,6 +507,7 @@ class DMPStepper:
         self._zk = np.array(z0, dtype=float)
         self._z_prev: np.ndarray | None = None  # z at node k - 1 (for the tangent at node k)
         self._ck = np.zeros_like(self._yk)  # coupling held for the Euler step from node k
+        self._cv = np.zeros_like(self._yk)  # velocity-level coupling (units/s), held likewise
         self._q = 0.0  # current time in node units (k <= q < k + 1)
         self.y = self._yk.copy()
 
@@ -480,20 +537,39 @@ class DMPStepper:
         """The drive at nodes ``k0..k1-1``, ``(k1 - k0, D)``."""
         m, s = self._model, self._s
         if self._n_sub == 1 and k1 <= s["n_samples"]:
-            return m._node_drive(s, k1)[k0:k1]
-        x = phase(np.arange(k0, k1) * (s["dt"] / self._n_sub), s["duration"], m.alpha_x)
-        return m._drive(x, s)
+            f = m._node_drive(s, k1)[k0:k1]
+        else:
+            x = phase(np.arange(k0, k1) * (s["dt"] / self._n_sub), s["duration"], m.alpha_x)
+            f = m._drive(x, s)
+        return f if self._play is None else self._play.apply(f, np.arange(k0, k1) * self._a)
 
     def _advance(self, coupling: np.ndarray, f: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The Euler step from node k (not committed)."""
         m = self._model
         if f is None:
             f = self._drives(self._k, self._k + 1)[0]
-        return euler_step(self._yk, self._zk, f, self.goal, self._a, m.alpha_z, m.beta_z, coupling)
+        y1, z1 = euler_step(self._yk, self._zk, f, self.goal, self._a, m.alpha_z, m.beta_z, coupling)
+        if np.any(self._cv):
+            y1 = y1 + self._h * self._cv  # a velocity-level coupling term (dmpplus.coupling)
+        return y1, z1
 
     def step(self, dt: float, coupling=None) -> np.ndarray:
+        """Advance by ``dt`` s; ``coupling``: ``(D,)`` added to ``tau dz/dt``, or :mod:`dmpplus.coupling` term(s).
+
+        Terms are evaluated at the current position and velocity; acceleration-level terms (units/s^2)
+        enter as ``tau^2 c``, velocity-level ones (units/s) move the position by ``h c`` per model step.
+        """
         dt = v.positive_float(dt, "dt")
-        c = np.zeros_like(self._yk) if coupling is None else v.point(coupling, self._yk.shape[0], "coupling")
+        cv = np.zeros_like(self._yk)
+        if coupling is None:
+            c = np.zeros_like(self._yk)
+        elif callable(coupling) or (isinstance(coupling, (list, tuple)) and coupling and callable(coupling[0])):
+            from .coupling import _as_terms, evaluate
+
+            acc, cv = evaluate(_as_terms(coupling, self._yk.shape[0]), self.y.copy(), self.velocity)
+            c = (self.duration * self.duration) * acc
+        else:
+            c = v.point(coupling, self._yk.shape[0], "coupling")
         q_end = self._q + dt / self._h
         r = round(q_end)
         if abs(q_end - r) <= 1e-6 * max(1.0, r):
@@ -505,13 +581,13 @@ class DMPStepper:
                 f"{self.max_steps_per_call} per call. Use smaller dt, or rollout() for long open-loop spans"
             )
         if self._q == self._k:  # on a node: this call's coupling drives the step from it
-            self._ck = c
+            self._ck, self._cv = c, cv
         drives = self._drives(self._k, self._k + n_steps) if n_steps > 0 else None
         for j in range(n_steps):
             y1, z1 = self._advance(self._ck, drives[j])
             self._z_prev, self._yk, self._zk = self._zk, y1, z1
             self._k += 1
-            self._ck = c  # the coupling in effect when this node's time is passed
+            self._ck, self._cv = c, cv  # the coupling in effect when this node's time is passed
         self._q = q_end
         s = q_end - self._k
         if s == 0.0:
@@ -599,7 +675,18 @@ class DMPPlus(_MovementPrimitive):
         """
         from .update import update
 
+        if self.final_velocity and options.get("method", "position") != "position":
+            raise DMPError("a model with a learned final velocity supports update(method='position') only")
         return update(self, t_seg, y_seg, **options)
+
+    def via_point(self, t_s, y_s, **options) -> "DMPPlus":
+        """A new model passing through ``y_s`` at ``t_s`` (one or several), changing only the kernels active there.
+
+        See :func:`dmpplus.viapoint.via_point`; the changed kernels are in :attr:`updated_kernels`.
+        """
+        from .viapoint import via_point
+
+        return via_point(self, t_s, y_s, **options)
 
     def align(self, t_seg, y_seg, *, align_tol=None) -> np.ndarray:
         """Times on the movement's clock for a segment recorded on its own clock (as ``update(clock="own")``)."""

@@ -31,7 +31,7 @@ def line3d(n=401):
 def test_without_terms_it_is_the_open_loop_rollout(eight):
     t, y, model = eight
     assert np.max(np.abs(closed_loop_rollout(model, None) - model.rollout())) < 1e-12
-    assert np.max(np.abs(closed_loop_rollout(model, [], substeps=1) - model.rollout())) < 1e-12
+    assert np.max(np.abs(model.rollout(coupling=[]) - model.rollout())) < 1e-12
 
 
 @pytest.mark.parametrize("radius", [0.01, 0.02])
@@ -64,7 +64,7 @@ def test_potential_field_pushes_the_path_off_a_sphere():
     model = DMPPlus(20).fit(t, y)
     center = y[200] + np.array([0.0, 0.005, 0.0])
     obstacle = PotentialFieldObstacle(center, 0.015, lam=0.5)
-    out = closed_loop_rollout(model, obstacle, substeps=4)
+    out = closed_loop_rollout(model, obstacle, max_step=0.00125)
     assert clearance(model.rollout(), obstacle) < 0
     assert clearance(out, obstacle) > 0.005
 

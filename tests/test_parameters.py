@@ -1,0 +1,51 @@
+"""Flat parameter vectors (issue 12) and their locality for black-box search."""
+
+import numpy as np
+import pytest
+
+from dmpplus import DMP, DMPError, DMPPlus, figure_eight
+from dmpplus.parameters import kernels_active_between, parameter_indices
+
+T = np.linspace(0.0, 10.0, 501)
+Y = figure_eight(T)
+
+
+@pytest.mark.parametrize("kind, per_kernel", [(DMPPlus, 4), (DMP, 2)])
+def test_round_trip_and_layout(kind, per_kernel):
+    model = kind(12).fit(T, Y)
+    vec = model.parameters
+    assert vec.shape == (12 * per_kernel,)
+    assert np.array_equal(vec[:24].reshape(12, 2), model.weights)
+    same = model.with_parameters(vec)
+    assert np.array_equal(same.rollout(), model.rollout())
+    assert same is not model
+    bumped = model.with_parameters(vec + 1.0)
+    assert not np.array_equal(bumped.rollout(), model.rollout())
+    assert np.array_equal(model.parameters, vec)  # the original is untouched
+
+
+def test_only_the_active_kernels_change_a_window():
+    model = DMPPlus(30).fit(T, Y)
+    active = kernels_active_between(model, 4.0, 5.0)
+    assert 0 < active.size < 10
+    idx = parameter_indices(model, active)
+    assert idx.size == active.size * 4
+    vec = model.parameters
+    vec[idx] += np.random.default_rng(0).normal(size=idx.size)
+    new = model.with_parameters(vec)
+    i = active[0]
+    k_open = int(np.searchsorted(-model.phase(T), -(model.centers[i] + model.theta[i])))
+    assert np.array_equal(new.rollout()[:k_open], model.rollout()[:k_open])
+    assert not np.array_equal(new.rollout()[200:250], model.rollout()[200:250])
+
+
+def test_bad_vectors_are_refused():
+    model = DMPPlus(5).fit(T, Y)
+    with pytest.raises(DMPError, match="flat vector of 20"):
+        model.with_parameters(np.zeros(19))
+    with pytest.raises(DMPError, match="finite"):
+        model.with_parameters(np.full(20, np.nan))
+    with pytest.raises(DMPError, match="kernel indices"):
+        parameter_indices(model, [7])
+    with pytest.raises(DMPError, match="fitted"):
+        DMPPlus(5).parameters
