@@ -40,14 +40,13 @@ def with_parameters(model, vec):
             f"vec must be a flat vector of {n_par} parameters (N = {n} kernels x D = {d} dimensions"
             f"{' x (weight, bias)' if n_par == 2 * n * d else ''}); got shape {vec.shape}"
         )
-    new = model.copy()
-    state = dict(new._state)
+    new = type(model)(**model.get_params())  # meta-parameters; then a fresh copy of the learned state
+    state = {k: (val.copy() if isinstance(val, np.ndarray) else val) for k, val in s.items()}
     state["weights"] = vec[: n * d].reshape(n, d).copy()
     if s.get("biases") is not None:
         state["biases"] = vec[n * d :].reshape(n, d).copy()
     state.pop("updated_kernels", None)
     new._state = state
-    new._online = None
     new._after_fit()
     return new
 
