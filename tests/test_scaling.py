@@ -137,3 +137,18 @@ def test_learned_final_velocity_survives_save_and_load(tmp_path):
     assert np.array_equal(back.rollout(), model.rollout())
     with pytest.raises(DMPError, match="partial_fit"):
         back.partial_fit(T[:50], np.sin(2 * T[:50]), duration=1.0)
+
+
+def test_scaling_experiment_figure_data():
+    """experiments.scaling (the README figure): amplitude and rotation reproduce the scaled shape; none does not."""
+    from experiments import scaling
+
+    m = scaling.run()["metrics"]
+    for mode in ("amplitude", "rotation"):
+        assert max(m["one_d_rms_over_amplitude"][mode].values()) < 0.10
+    assert min(m["one_d_rms_over_amplitude"]["none"].values()) > 0.3
+    for mode, cases in m["two_d"].items():
+        for case in cases.values():
+            assert case["finite"] and case["end_error"] < 1e-2
+        if mode != "rotation":
+            assert all(c["x_max"] > 0.25 and c["x_min"] > -0.05 for c in cases.values())  # x never flipped
