@@ -12,10 +12,15 @@ choose_before_import()
 
 from .drawing import DrawingResult  # noqa: E402
 from .errors import IKError, PathError, SimError, TorqueLimitError, UnstableSimulationError  # noqa: E402
+from .controller_model import ControllerModel  # noqa: E402
+from .plant import PLANT_PRESETS, Plant  # noqa: E402
 from .robot import DrawingRobot, GeomShape  # noqa: E402
 
 __all__ = [
     "DrawingRobot",
+    "Plant",
+    "PLANT_PRESETS",
+    "ControllerModel",
     "DrawingResult",
     "GeomShape",
     "SimError",

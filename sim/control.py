@@ -23,25 +23,40 @@ from __future__ import annotations
 
 
 
-from typing import TYPE_CHECKING
-
 import mujoco
 import numpy as np
 import pinocchio as pin
 
+from .controller_model import NOMINAL_LOOP_DELAY_S, SERVO_FEEDFORWARDS, ControllerModel
 from .errors import SimError
 from .kinematics import N_JOINTS
+from .rig import Rig
 
-if TYPE_CHECKING:
-    from .robot import DrawingRobot
+__all__ = [
+    "SERVO_FEEDFORWARDS",
+    "ControllerModel",
+    "servo_ctrl",
+    "pen_contact_torques",
+    "calibrate_pen_force",
+    "friction_torques",
+    "pen_force",
+    "loop_margins",
+    "NOMINAL_LOOP_DELAY_S",
+]
 
-__all__ = ["SERVO_FEEDFORWARDS", "servo_ctrl", "pen_contact_torques", "calibrate_pen_force"]
-
-SERVO_FEEDFORWARDS = ("velocity", "inverse_dynamics", "contact")
 #: feed-forward torques are computed every this many simulation steps and interpolated
 FF_STRIDE = 5
 #: sliding speed (m/s) below which the expected friction fades out (tanh)
 FRICTION_SPEED_M_S = 0.002
+#: joint speed (rad/s) below which the compensated Coulomb joint friction fades out (tanh)
+JOINT_FRICTION_SPEED_RAD_S = 0.01
+def friction_torques(cm: ControllerModel, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+    """Joint torques (K, 7) the controller feeds forward for armature, viscous and Coulomb friction.
+
+    tau = I_a qdd + b qd + f_c tanh(qd / v0) (v0 = JOINT_FRICTION_SPEED_RAD_S smooths the sign).
+    """
+    return (np.asarray(cm.armature_kg_m2) * qdd + np.asarray(cm.damping_n_m_s) * qd
+            + np.asarray(cm.frictionloss_n_m) * np.tanh(qd / JOINT_FRICTION_SPEED_RAD_S))
 
 
 def _interp_rows(idx: np.ndarray, values: np.ndarray, K: int) -> np.ndarray:
@@ -50,7 +65,7 @@ def _interp_rows(idx: np.ndarray, values: np.ndarray, K: int) -> np.ndarray:
 
 
 def pen_contact_torques(
-    robot: "DrawingRobot", q_d: np.ndarray, qd_d: np.ndarray, pen_force_n: float
+    robot: "Rig", q_d: np.ndarray, qd_d: np.ndarray, pen_force_n: float
 ) -> np.ndarray:
     """Joint torques (K, 7) that hold the expected pen contact along the desired motion (see module doc)."""
     kin = robot.kin
@@ -58,7 +73,7 @@ def pen_contact_torques(
     table_T_base = np.linalg.inv(robot.base_T_table)
     n_up = robot.base_T_table[:3, 2]
     depth_full = robot.pen_plan.press_depth_m
-    mu = float(max(robot.model.geom_friction[robot.tip_geom, 0], robot.model.geom_friction[robot.table_geom, 0]))
+    mu = float(robot.controller_model.pen_friction)  # the controller's belief, not the plant's
     tau = np.zeros((len(q_d), N_JOINTS))
     for k, (q, qd) in enumerate(zip(q_d, qd_d)):
         pin.computeJointJacobians(mdl, dat, q)
@@ -78,24 +93,49 @@ def pen_contact_torques(
     return tau
 
 
-def servo_ctrl(robot: "DrawingRobot", q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray) -> np.ndarray:
+def servo_ctrl(robot: "Rig", q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray) -> np.ndarray:
     """Position-servo set points (K, 7) for the desired joint trajectory, with ``robot.servo_feedforward``."""
     mode = robot.servo_feedforward
     if mode not in SERVO_FEEDFORWARDS:
         raise SimError(f"servo_feedforward must be one of {SERVO_FEEDFORWARDS}; got {mode!r}")
+    cm: ControllerModel = robot.controller_model
     ctrl = q_d + (robot.kv / robot.kp) * qd_d
-    if mode == "velocity":
+    if mode == "velocity" and not cm.compensates_gravity:
         return ctrl
     K = len(q_d)
-    idx = np.unique(np.r_[np.arange(0, K, FF_STRIDE), K - 1])
+    stride = max(1, int(round(FF_STRIDE * 0.002 / robot.dt)))  # every 10 ms
+    idx = np.unique(np.r_[np.arange(0, K, stride), K - 1])
     kin = robot.kin
-    tau = np.array([kin.inverse_dynamics(q_d[k], qd_d[k], qdd_d[k]) - kin.gravity(q_d[k]) for k in idx])
+    for name, a in (("q_d", q_d), ("qd_d", qd_d), ("qdd_d", qdd_d)):
+        if not np.all(np.isfinite(a[idx])):
+            raise SimError(f"{name} must be finite; got NaN or inf")
+    mdl, dat = kin.model, kin.data
+    if mode != "velocity":
+        # RNEA of the desired motion; its gravity part only where the simulator does not compensate it
+        tau = np.array([pin.rnea(mdl, dat, q_d[k], qd_d[k], qdd_d[k]).copy() for k in idx])
+        if not cm.compensates_gravity:
+            tau -= np.array([pin.computeGeneralizedGravity(mdl, dat, q_d[k]).copy() for k in idx])
+        tau += friction_torques(cm, qd_d[idx], qdd_d[idx])
+    else:
+        tau = np.array([pin.computeGeneralizedGravity(mdl, dat, q_d[k]).copy() for k in idx])
     if mode == "contact":
-        tau += pen_contact_torques(robot, q_d[idx], qd_d[idx], robot.pen_force_n)
-    return ctrl + _interp_rows(idx, tau, K) / robot.kp
+        tau += pen_contact_torques(robot, q_d[idx], qd_d[idx], pen_force(robot))
+    ctrl = ctrl + _interp_rows(idx, tau, K) / robot.kp
+    # send the set points ahead by the delay the controller assumes
+    lead = int(round(cm.loop_delay_s / robot.dt))
+    if lead > 0:
+        ctrl = np.concatenate([ctrl[lead:], np.repeat(ctrl[-1:], lead, axis=0)])
+    return ctrl
 
 
-def calibrate_pen_force(robot: "DrawingRobot", iterations: int = 4, settle_s: float = 1.0) -> float:
+def pen_force(robot: "Rig") -> float:
+    """Steady pen force (N) at the plan's press depth, calibrated on first use and kept on the rig."""
+    if getattr(robot, "_pen_force_n", None) is None:
+        robot._pen_force_n = calibrate_pen_force(robot)
+    return robot._pen_force_n
+
+
+def calibrate_pen_force(robot: "Rig", iterations: int = 4, settle_s: float = 1.0) -> float:
     """Steady normal force (N) of the pen pressed at the drawing centre to the plan's depth.
 
     Fixed-point iteration: hold the pose with the contact feed-forward of the
@@ -114,10 +154,14 @@ def calibrate_pen_force(robot: "DrawingRobot", iterations: int = 4, settle_s: fl
     a_found, a_force = robot.sensor_adr["ink_found"], robot.sensor_adr["ink_force"]
     k_spring = float(m.jnt_stiffness[m.dof_jntid[robot.slide_dof]])
     f = k_spring * (0.002 + robot.pen_plan.press_depth_m)  # the spring at full press (2 mm preload): first guess
+    previous_mode = robot._mode
+    robot.set_control("servo")  # the calibration holds the pose with the position servos
     try:
         for _ in range(iterations):
             robot.reset(q)
             tau = pen_contact_torques(robot, q[None], np.zeros((1, N_JOINTS)), f)[0]
+            if robot.controller_model.compensates_gravity:
+                tau = tau + robot.kin.gravity(q)
             mujoco.mj_getState(m, d, state0, spec)
             _, sens = rollout.rollout(m, d, state0[None], np.tile(q + tau / robot.kp, (1, n, 1)))
             tail = sens[0, -n // 4 :]
@@ -125,6 +169,38 @@ def calibrate_pen_force(robot: "DrawingRobot", iterations: int = 4, settle_s: fl
                 raise SimError("pen calibration failed: the pen pressed at the drawing centre does not touch the table")
             f = float(np.mean(tail[:, a_force]))
     finally:
+        robot.set_control(previous_mode)
         mujoco.mj_setState(m, d, saved, spec)
         mujoco.mj_forward(m, d)
     return f
+
+
+def loop_margins(
+    kp: float, kd: float, inertia: float, delay_s: float, dt: float, velocity_filter_s: float = 0.0
+) -> dict[str, float]:
+    """Stability margins of one joint's PD loop around a rigid inertia, with a loop delay.
+
+    Open loop (continuous approximation of the sampled loop):
+
+        L(s) = (kp + kd s F(s)) exp(-s (delay_s + dt / 2)) / (inertia s^2),  F(s) = 1 / (1 + velocity_filter_s s)
+
+    (dt / 2 is the zero-order hold; F the filter of the differentiated encoder angles). For
+    computed torque the loop is decoupled, inertia = 1, kp = omega^2, kd = 2 omega. Returns the
+    gain-crossover frequency (rad/s), the phase margin (deg) and the delay margin (s: how much
+    more delay the loop tolerates before it oscillates). Standard loop-shaping (e.g. Franklin,
+    Powell & Emami-Naeini, Feedback Control of Dynamic Systems, ch. 6).
+    """
+    for name, v in (("kp", kp), ("kd", kd), ("inertia", inertia), ("dt", dt)):
+        if not (np.isfinite(v) and v > 0):
+            raise SimError(f"{name} must be a positive number; got {v}")
+    if not (np.isfinite(delay_s) and delay_s >= 0 and np.isfinite(velocity_filter_s) and velocity_filter_s >= 0):
+        raise SimError(f"delay_s and velocity_filter_s must be >= 0; got {delay_s}, {velocity_filter_s}")
+    w = np.logspace(-1, 5, 200001)
+    s = 1j * w
+    L0 = (kp + kd * s / (1.0 + velocity_filter_s * s)) / (inertia * s**2)  # without the delay
+    i = int(np.argmax(np.abs(L0) < 1.0))  # |L| falls monotonically through 1 once
+    wc = float(w[i])
+    tau = delay_s + 0.5 * dt
+    phase = float(np.angle(L0[i])) - wc * tau
+    pm = float(np.degrees(np.pi + phase))
+    return {"crossover_rad_s": wc, "phase_margin_deg": pm, "delay_margin_s": float(np.radians(pm) / wc)}

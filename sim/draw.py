@@ -97,6 +97,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--overwrite", action="store_true", help="replace a non-empty --out's contents with this run's")
     ap.add_argument("--rate", type=float, default=50.0, help="sample rate of PATH in Hz (default 50)")
     ap.add_argument("--control", choices=("servo", "computed_torque"), default="servo")
+    ap.add_argument("--plant", choices=("ideal", "realistic"), default="ideal",
+                    help="simulated arm: today's ideal world or the realistic plant of sim.plant (default ideal)")
     ap.add_argument("--png", action="store_true", help="also render DIR/scene.png (needs EGL/OSMesa)")
     add_limit_flags(ap)
     args = ap.parse_args(argv)
@@ -110,7 +112,7 @@ def _main(args) -> int:
     with runio.RunFolder(args.out, overwrite=args.overwrite, expected_bytes=est["output_bytes"]) as run:
         from .robot import DrawingRobot
 
-        robot = DrawingRobot(control=args.control)
+        robot = DrawingRobot(control=args.control, plant=args.plant)
         res = robot.draw(path_xy, rate_hz=args.rate)
         res.save(run.dir)
         meta = {**res.metrics(), "run_id": run.id}

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -32,10 +32,10 @@ from .drawing import check_step_state
 from .errors import PathError, SimError
 from .kinematics import N_JOINTS
 from .metrics import distance_to_polyline
+from .plant import encoder_reading
+from .rig import Rig
 from .trajectory import check_in_area, validate_path
 
-if TYPE_CHECKING:
-    from .robot import DrawingRobot
 
 __all__ = ["HandModel", "TeachingRecord", "hand_trajectory", "teach", "estimate_lag_s"]
 
@@ -134,7 +134,7 @@ def estimate_lag_s(t: np.ndarray, y: np.ndarray, intended: CubicSpline, max_lag_
 
 
 def teach(
-    robot: "DrawingRobot",
+    robot: "Rig",
     hand_xy: np.ndarray,
     rate_hz: float = 50.0,
     seed: int | None = None,
@@ -207,7 +207,12 @@ def teach(
         first_rec = n_settle - 1  # step after which t = 0
         if first_rec < 0:
             q_rec[0] = d.qpos[:N_JOINTS]
+        hold_gravity = robot.controller_model.compensates_gravity
+        ctrl, qpos = d.ctrl, d.qpos
+        kin = robot.kin
         for k in range(n_steps):
+            if hold_gravity:  # hand guiding: gravity from the controller's model at the measured angles
+                ctrl[:N_JOINTS] = kin.gravity(encoder_reading(qpos[:N_JOINTS], robot.plant, None))
             p = d.site_xpos[grip]
             mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, grip, vel6, 0)
             R = d.xmat[pen].reshape(3, 3)
@@ -232,6 +237,7 @@ def teach(
         robot.set_control(previous_mode)
 
     t_rec = np.arange(n_rec) / record_rate_hz
+    q_rec = encoder_reading(q_rec, robot.plant, robot.encoder_rng)  # what the encoders recorded
     y = robot.table_xy_of_q(q_rec)
     dense = intended(np.linspace(0.0, T, max(2000, 20 * len(path))))
     dist = distance_to_polyline(y, dense)
@@ -264,7 +270,7 @@ def _moving_average(y: np.ndarray, n: int) -> np.ndarray:
 
 
 def teach_partial(
-    robot: "DrawingRobot",
+    robot: "Rig",
     hand_xy: np.ndarray,
     on_path_xy: np.ndarray,
     rate_hz: float = 50.0,
