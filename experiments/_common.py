@@ -22,26 +22,6 @@ class ExperimentError(RuntimeError):
     """An experiment could not run; the message says which phase failed and why."""
 
 
-def prepare_out_dir(path, overwrite: bool = False) -> Path:
-    """Create ``path`` (or accept it empty); refuse a non-empty folder unless ``overwrite``.
-
-    Superseded by :class:`runio.RunFolder` (lock, staging, swap of the whole set); kept only until
-    every command line has moved to it.
-    """
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise ExperimentError(f"--out {out} exists and is not a directory")
-    if out.is_dir() and any(out.iterdir()) and not overwrite:
-        raise ExperimentError(f"--out {out} is not empty; choose another folder or pass --overwrite")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-", delete=True)
-        probe.close()
-    except OSError as exc:
-        raise ExperimentError(f"--out {out} is not writable: {exc}") from None
-    return out
-
-
 def check_file_target(path, flag: str) -> Path:
     """Check, before any work, that a single output file (``--save-baseline FILE``) can be written."""
     p = Path(path)

@@ -44,7 +44,8 @@ from typing import Any
 
 import numpy as np
 
-from experiments._common import loadavg, write_text
+import runio
+from experiments._common import ExperimentError, loadavg, write_text
 from experiments.peers import PIP_HINT, Adapter, peer_adapters
 
 SCHEMA = "dmpplus-bench/1"
@@ -723,18 +724,27 @@ def render_cartesian(section: dict) -> list[str]:
 
 def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = False, scale: bool = True,
         progress: bool = True) -> dict:
+    """Measure and write ``bench.json``, ``bench.md`` (and ``run.json``) into ``out`` as one set.
+
+    ``out`` is checked and locked (:class:`runio.RunFolder`) before the first measurement, so a
+    folder that cannot take the results fails at once, not after the benchmark.
+    """
+    if not (isinstance(repeats, int) and repeats >= 1):
+        raise ExperimentError(f"--repeats must be an integer >= 1; got {repeats}")
+    with runio.RunFolder(out, overwrite=overwrite, expected_bytes=1e6) as folder:
+        report = _measure(repeats, quick, scale, progress)
+        report = {"run_id": folder.id, **report}
+        write_text(folder.path("bench.json"), json.dumps(report, indent=2, allow_nan=False) + "\n")
+        write_text(folder.path("bench.md"), render_markdown(report))
+    return report
+
+
+def _measure(repeats: int, quick: bool, scale: bool, progress: bool) -> dict:
     from tqdm import tqdm
 
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise SystemExit(f"--out {out} exists and is not a directory")
-    if out.is_dir() and any(out.iterdir()) and not overwrite:
-        raise SystemExit(f"--out {out} is not empty; pass --overwrite to replace its bench files")
     cfg = dict(QUICK if quick else FULL)
     if quick:
         repeats = min(repeats, QUICK_REPEATS)
-    if repeats < 1:
-        raise SystemExit("--repeats must be >= 1")
 
     load_start = loadavg()
     methods = our_adapters() + peer_adapters()
@@ -796,11 +806,7 @@ def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = Fal
         "cartesian": cartesian,
         "paper_table1_mse_x1e3": {str(k): v for k, v in PAPER_TABLE1_X1E3.items()},
     }
-    report = _sanitize(json.loads(json.dumps(report, default=_json_default)))
-    out.mkdir(parents=True, exist_ok=True)
-    write_text(out / "bench.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
-    write_text(out / "bench.md", render_markdown(report))
-    return report
+    return _sanitize(json.loads(json.dumps(report, default=_json_default)))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -810,17 +816,21 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(_sanitize(_scale_worker(method, p, d, n, r)), default=_json_default))
         return 0
     ap = argparse.ArgumentParser(prog="python -m experiments.bench", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", required=True, type=Path, help="output directory (must be empty or new)")
+    ap.add_argument("--out", required=True, help="output folder (new or empty, unless --overwrite)")
     ap.add_argument("--repeats", type=int, default=50, help="timed repeats per measurement (default 50)")
     ap.add_argument("--quick", action="store_true", help=f"small sizes, at most {QUICK_REPEATS} repeats")
-    ap.add_argument("--overwrite", action="store_true", help="allow a non-empty --out")
+    ap.add_argument("--overwrite", action="store_true", help="replace a non-empty --out's contents with this run's")
     ap.add_argument("--no-scale", action="store_true", help="skip the scale row")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
+    return runio.cli_main(lambda: _main(args), errors=(ExperimentError,))
+
+
+def _main(args) -> int:
     report = run(args.out, repeats=args.repeats, quick=args.quick, overwrite=args.overwrite,
                  scale=not args.no_scale, progress=not args.no_progress)
     print_table(report)
-    print(f"\nwrote {args.out / 'bench.json'} and {args.out / 'bench.md'}")
+    print(f"\nwrote bench.json, bench.md, run.json to {args.out} (run {report['run_id']})")
     return 0
 
 

@@ -6,6 +6,8 @@ import json
 import numpy as np
 import pytest
 
+import runio
+
 from experiments import bench, peers
 
 
@@ -100,7 +102,7 @@ def test_alignment_detects_a_lead():
 
 def test_refuses_non_empty_out(tmp_path):
     (tmp_path / "keep.txt").write_text("x")
-    with pytest.raises(SystemExit):
+    with pytest.raises(runio.RunError, match="not empty"):
         bench.run(tmp_path, quick=True, progress=False)
     assert (tmp_path / "keep.txt").read_text() == "x"
 
