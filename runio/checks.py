@@ -23,12 +23,14 @@ def format_bytes(n: float) -> str:
 
 
 def format_seconds(s: float) -> str:
-    """``90061 -> '90061 s (25.0 h)'``: seconds, with hours or days where that reads better."""
+    """``4000 -> '4e+03 s (1.1 h)'``: seconds, with minutes, hours or days where that reads better."""
     s = float(s)
     if s >= 2 * 86400:
         return f"{s:.3g} s ({s / 86400:.1f} days)"
-    if s >= 2 * 3600:
+    if s >= 3600:
         return f"{s:.3g} s ({s / 3600:.1f} h)"
+    if s >= 120:
+        return f"{s:.3g} s ({s / 60:.0f} min)"
     return f"{s:.3g} s"
 
 

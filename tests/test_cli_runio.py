@@ -144,7 +144,7 @@ def test_a_commit_killed_half_way_is_rolled_forward_by_the_next_run(tmp_path, mo
 
 def test_limits_name_the_estimate_and_the_flag():
     check_limit("simulated time", 10.0, 3600.0, unit="s", flag="--max-sim-s")
-    with pytest.raises(RunError, match=r"would need 5e\+05 s \(5.8 days\) of simulated time; the limit is 3.6e\+03 s "
+    with pytest.raises(RunError, match=r"would need 5e\+05 s \(5.8 days\) of simulated time; the limit is 3.6e\+03 s \(1.0 h\) "
                                        r"\(raise it with --max-sim-s"):
         check_limit("simulated time", 5e5, 3600.0, unit="s", flag="--max-sim-s")
     with pytest.raises(RunError, match=r"400.5 GB of memory; the limit is 2.1 GB \(raise it with --max-memory-gb"):

@@ -1,0 +1,166 @@
+"""sim.draw, sim.teach and sim.bench under the output policy, through the command line (subprocesses)."""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from runio import FILE_MODE, visible_entries
+from test_cli_runio import assert_complete_set
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+
+
+def sim(*args, env=None, timeout=300, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", *map(str, args)], cwd=ROOT, env=env or ENV, capture_output=True,
+                          text=True, timeout=timeout, **kw)
+
+
+def one_line_error(p, code: int = 2) -> str:
+    assert p.returncode == code, (p.returncode, p.stderr)
+    assert "Traceback" not in p.stderr, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1, p.stderr
+    return lines[0]
+
+
+@pytest.fixture(scope="module")
+def circle(tmp_path_factory) -> Path:
+    """A 10 cm circle in 4 s at 50 Hz, metres in the table frame."""
+    u = np.linspace(0.0, 2 * np.pi, 201)
+    path = tmp_path_factory.mktemp("paths") / "circle.npy"
+    np.save(path, 0.05 * np.column_stack([np.cos(u) - 1.0, np.sin(u)]))
+    return path
+
+
+@pytest.fixture(scope="module")
+def drawn(circle, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("drawn") / "set"
+    p = sim("sim.draw", circle, "--out", out)
+    assert p.returncode == 0, p.stderr
+    return out
+
+
+def test_a_drawing_is_one_traceable_set_with_the_one_mode(drawn):
+    m = assert_complete_set(drawn)
+    assert set(m["files"]) == {"drawing.npz", "drawing.json"}
+    assert json.loads((drawn / "drawing.json").read_text())["run_id"] == m["run_id"]
+    assert {p.stat().st_mode & 0o777 for p in drawn.iterdir()} == {FILE_MODE}
+
+
+def test_draw_refuses_a_non_empty_out_without_overwrite(drawn, circle):
+    before = {n: (drawn / n).read_bytes() for n in visible_entries(drawn)}
+    err = one_line_error(sim("sim.draw", circle, "--out", drawn))
+    assert "is not empty" in err and "--overwrite" in err
+    assert {n: (drawn / n).read_bytes() for n in visible_entries(drawn)} == before
+
+
+def test_draw_refuses_an_empty_out_and_an_out_below_a_file(circle, tmp_path):
+    assert "--out is empty" in one_line_error(sim("sim.draw", circle, "--out", ""))
+    (tmp_path / "afile").write_text("x")
+    assert "cannot create the folder: Not a directory" in one_line_error(sim("sim.draw", circle, "--out", tmp_path / "afile" / "sub"))
+    assert os.listdir(tmp_path) == ["afile"]
+
+
+@pytest.mark.parametrize("rate, needle", [("1e-3", "2e+05 s (2.3 days) of simulated time"),
+                                          ("0.05", "4e+03 s (1.1 h) of simulated time")])
+def test_draw_refuses_requests_no_machine_serves_before_any_work(circle, tmp_path, rate, needle):
+    t0 = time.perf_counter()
+    err = one_line_error(sim("sim.draw", circle, "--out", tmp_path / "o", "--rate", rate))
+    assert needle in err and "raise it with --max-sim-s" in err, err
+    assert time.perf_counter() - t0 < 10 and not (tmp_path / "o").exists()
+
+
+def test_draw_refuses_a_memory_estimate_above_the_limit(circle, tmp_path):
+    err = one_line_error(sim("sim.draw", circle, "--out", tmp_path / "o", "--max-memory-gb", "0.001"))
+    assert "of memory; the limit is 1.0 MB (raise it with --max-memory-gb" in err, err
+
+
+def test_teach_refuses_a_huge_duration_and_a_negative_seed(tmp_path):
+    err = one_line_error(sim("sim.teach", "--out", tmp_path / "o", "--duration", "1e9"))
+    assert "1e+09 s (11574.1 days) of simulated time" in err and "--max-sim-s" in err
+    err = one_line_error(sim("sim.teach", "--out", tmp_path / "o", "--duration", "1e9", "--max-sim-s", "1e10"))
+    assert "of memory" in err and "--max-memory-gb" in err
+    assert one_line_error(sim("sim.teach", "--out", tmp_path / "o", "--seed", "-1")) == "error: --seed must be >= 0; got -1"
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_full_disk_leaves_no_drawing_npz_without_its_json(circle, tmp_path):
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (200_000, 200_000))  # drawing.npz is ~0.4 MB
+
+    p = sim("sim.draw", circle, "--out", tmp_path / "o", preexec_fn=limit)
+    err = one_line_error(p, code=1)
+    assert err.startswith(f"error: cannot write {tmp_path / 'o' / 'drawing.npz'}: File too large"), err
+    assert err.endswith("; nothing written")
+    assert not (tmp_path / "o").exists()
+
+
+def test_an_immutable_out_is_one_line(circle, tmp_path):
+    out = tmp_path / "imm"
+    out.mkdir()
+    if subprocess.run(["chattr", "+i", str(out)], capture_output=True).returncode != 0:
+        pytest.skip("chattr +i is not available here")
+    try:
+        p = sim("sim.draw", circle, "--out", out)
+    finally:
+        subprocess.run(["chattr", "-i", str(out)], check=True)
+    assert one_line_error(p) == f"error: --out {out} is not writable: Operation not permitted"
+
+
+def test_a_bogus_gl_backend_breaks_nothing_that_does_not_render(circle, tmp_path):
+    env = {**ENV, "MUJOCO_GL": "bogus"}
+    p = sim("sim.draw", circle, "--out", tmp_path / "a", env=env)
+    assert p.returncode == 0, p.stderr
+    p = sim("sim.draw", circle, "--out", tmp_path / "b", "--png", env=env)
+    assert p.returncode == 0, p.stderr
+    assert "skipped the PNG snapshot: MUJOCO_GL='bogus' is not a backend mujoco knows" in p.stderr
+    assert not (tmp_path / "b" / "scene.png").exists() and (tmp_path / "b" / "drawing.json").exists()
+
+
+def test_files_of_sim_and_experiments_have_the_one_mode(drawn, tmp_path):
+    p = sim("experiments.min_jerk", "--out", tmp_path / "mj")
+    assert p.returncode == 0, p.stderr
+    modes = {p.stat().st_mode & 0o777 for d in (drawn, tmp_path / "mj") for p in d.iterdir()}
+    assert modes == {FILE_MODE}
+
+
+def test_ctrl_c_in_a_long_drawing_acts_within_seconds_without_a_traceback(tmp_path):
+    u = np.linspace(0.0, 2 * np.pi, 3001)  # 60 s at 50 Hz: several seconds of simulation
+    path = tmp_path / "long.npy"
+    np.save(path, 0.05 * np.column_stack([np.cos(u) - 1.0, np.sin(u)]))
+    out = tmp_path / "o"
+    proc = subprocess.Popen([sys.executable, "-m", "sim.draw", str(path), "--out", str(out)], cwd=ROOT, env=ENV,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while not any(n.startswith(".runio-stage") for n in (os.listdir(out) if out.is_dir() else [])):
+        assert time.time() < deadline and proc.poll() is None, proc.communicate()
+        time.sleep(0.02)
+    time.sleep(1.0)  # inside the build or the simulation
+    t0 = time.perf_counter()
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=120)
+    latency = time.perf_counter() - t0
+    print(f"sim.draw Ctrl-C acted in {latency:.2f} s")
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr and stderr.strip().splitlines()[-1] == "interrupted; nothing written"
+    assert not out.exists()
+    assert latency < 5.0
+
+
+def test_sim_bench_checks_its_folder_before_the_benchmark(tmp_path):
+    (tmp_path / "keep.txt").write_text("x")
+    t0 = time.perf_counter()
+    err = one_line_error(sim("sim.bench", "--out", tmp_path, "--repeat", "1"))
+    assert "is not empty" in err and time.perf_counter() - t0 < 10
+    assert one_line_error(sim("sim.bench", "--repeat", "0")) == "error: --repeat must be >= 1; got 0"
