@@ -1,0 +1,143 @@
+"""experiments.uji, min_jerk, update_study and bench under the output policy, through the command line."""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from runio import visible_entries
+from test_cli_runio import assert_complete_set
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+SUBSET = Path(os.environ.get("DMPPLUS_SHARED") or ROOT.parent / "shared") / "data" / "uji" / "ujipenchars2-subset.txt"
+needs_subset = pytest.mark.skipif(not SUBSET.is_file(), reason=f"shared UJI subset absent: {SUBSET}")
+UJI_FAST = ["--perturbations", "0", "--no-sensitivity", "--quiet", "--chars", "a", "c"]
+
+
+def cli(*args, timeout=300, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", *map(str, args)], cwd=ROOT, env=ENV, capture_output=True,
+                          text=True, timeout=timeout, **kw)
+
+
+def one_line_error(p, code: int = 2) -> str:
+    assert p.returncode == code, (p.returncode, p.stderr)
+    assert "Traceback" not in p.stderr, p.stderr
+    lines = [ln for ln in p.stderr.strip().splitlines() if not ln.startswith("warning: ")]
+    assert len(lines) == 1, p.stderr
+    return lines[0]
+
+
+def snapshot(folder: Path) -> dict[str, bytes]:
+    return {n: (folder / n).read_bytes() for n in visible_entries(folder)}
+
+
+def _with_lines(tmp_path: Path, extra: str) -> Path:
+    data = tmp_path / "uji.txt"
+    data.write_text(SUBSET.read_text() + extra)
+    return data
+
+
+@needs_subset
+def test_uji_skips_unlearnable_samples_naming_them_and_counts_them(tmp_path):
+    n = len(SUBSET.read_text().splitlines())
+    data = _with_lines(tmp_path, "WORD a trn_UJI_W09-01\n  NUMSTROKES 1\n  POINTS 3 # 1 2 30 40 50 60\n"
+                                 "WORD c trn_UJI_W09-02\n  NUMSTROKES 1\n  POINTS 4 # 5 5 5 5 5 5 5 5\n")
+    p = cli("experiments.uji", "--data", data, "--out", tmp_path / "o", *UJI_FAST)
+    assert p.returncode == 0, p.stderr
+    warn = [ln for ln in p.stderr.splitlines() if ln.startswith("warning: skipped")]
+    assert len(warn) == 2, p.stderr
+    assert f"sample 'a' (trn_UJI_W09-01, {data}, line {n + 1}) cannot be learned" in warn[0]
+    assert f"sample 'c' (trn_UJI_W09-02, {data}, line {n + 4}) cannot be learned" in warn[1]
+    report = json.loads((tmp_path / "o" / "table2.json").read_text())
+    assert [s["line"] for s in report["skipped"]] == [n + 1, n + 4]
+    assert report["settings"]["n_samples_skipped"] == 2 and "2 samples skipped" in p.stdout
+    assert report["chars"]["a"]["n_samples"] == 6  # the subset's six, the bad one left out
+    err = one_line_error(cli("experiments.uji", "--data", data, "--out", tmp_path / "s", "--strict", *UJI_FAST))
+    assert f"line {n + 1}) cannot be learned" in err and err.endswith("(--strict)")
+    assert not (tmp_path / "s").exists()
+
+
+@needs_subset
+@pytest.mark.parametrize("coord, problem", [("123456789012345678901", "is out of range"),
+                                            ("\u0663", "is not an integer; expected integer tablet units in ASCII digits")])
+def test_uji_format_errors_are_line_numbered(tmp_path, coord, problem):
+    n = len(SUBSET.read_text().splitlines())
+    data = _with_lines(tmp_path, f"WORD a trn_UJI_W09-01\n  NUMSTROKES 1\n  POINTS 4 # 1 2 3 4 5 6 7 {coord}\n")
+    err = one_line_error(cli("experiments.uji", "--data", data, "--out", tmp_path / "o", *UJI_FAST))
+    assert err.startswith(f"error: {data}, line {n + 3}: coordinate") and problem in err, err
+    assert not (tmp_path / "o").exists()
+
+
+@needs_subset
+def test_uji_refuses_a_negative_seed_before_any_work(tmp_path):
+    t0 = time.perf_counter()
+    err = one_line_error(cli("experiments.uji", "--data", SUBSET, "--out", tmp_path / "o", "--seed", "-1", *UJI_FAST))
+    assert err == "error: --seed must be an integer >= 0; got -1"
+    assert not (tmp_path / "o").exists() and time.perf_counter() - t0 < 10
+
+
+@needs_subset
+@pytest.mark.parametrize("sig, code, word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")])
+def test_uji_stopped_in_its_perturbation_study_keeps_the_previous_set(tmp_path, sig, code, word):
+    out = tmp_path / "o"
+    p = cli("experiments.uji", "--data", SUBSET, "--out", out, *UJI_FAST)
+    assert p.returncode == 0, p.stderr
+    before = snapshot(out)
+    proc = subprocess.Popen([sys.executable, "-m", "experiments.uji", "--data", str(SUBSET), "--out", str(out),
+                             "--overwrite", "--quiet", "--perturbations", "50", "--no-sensitivity"],
+                            cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not list(out.glob(".runio-stage-*/fig7.png")):  # the figures are written: the study is running
+        assert time.time() < deadline and proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    time.sleep(0.5)
+    proc.send_signal(sig)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == code, stderr
+    assert "Traceback" not in stderr
+    assert stderr.strip().splitlines()[-1] == f"{word}; nothing written; the previous results in {out} are untouched"
+    assert snapshot(out) == before
+    assert_complete_set(out)
+
+
+@pytest.mark.parametrize("module, extra", [("experiments.min_jerk", []), ("experiments.update_study", ["--quick", "--no-progress"])])
+def test_a_full_disk_keeps_the_previous_set_of_min_jerk_and_update_study(tmp_path, module, extra):
+    out = tmp_path / "o"
+    p = cli(module, "--out", out, *extra)
+    assert p.returncode == 0, p.stderr
+    before = snapshot(out)
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (2_000, 2_000))
+
+    err = one_line_error(cli(module, "--out", out, "--overwrite", *extra, preexec_fn=limit), code=1)
+    assert err.startswith(f"error: cannot write {out}/") and "File too large (errno EFBIG)" in err, err
+    assert err.endswith(f"the previous results in {out} are untouched")
+    assert snapshot(out) == before
+    assert_complete_set(out)
+
+
+def test_bench_refuses_an_unwritable_out_before_the_benchmark(tmp_path):
+    out = tmp_path / "imm"
+    out.mkdir()
+    if subprocess.run(["chattr", "+i", str(out)], capture_output=True).returncode != 0:
+        pytest.skip("chattr +i is not available here")
+    try:
+        t0 = time.perf_counter()
+        p = cli("experiments.bench", "--out", out, "--quick", "--no-progress")
+        elapsed = time.perf_counter() - t0
+    finally:
+        subprocess.run(["chattr", "-i", str(out)], check=True)
+    assert one_line_error(p) == f"error: --out {out} is not writable: Operation not permitted"
+    assert elapsed < 10
+    shutil.rmtree(out)
