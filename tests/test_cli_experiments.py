@@ -110,8 +110,12 @@ def test_uji_stopped_in_its_perturbation_study_keeps_the_previous_set(tmp_path, 
     assert_complete_set(out)
 
 
-@pytest.mark.parametrize("module, extra", [("experiments.min_jerk", []), ("experiments.update_study", ["--quick", "--no-progress"])])
-def test_a_full_disk_keeps_the_previous_set_of_min_jerk_and_update_study(tmp_path, module, extra):
+@pytest.mark.parametrize("module, extra", [
+    ("experiments.min_jerk", []),
+    ("experiments.update_study", ["--quick", "--no-progress"]),
+    pytest.param("experiments.uji", ["--data", str(SUBSET), *UJI_FAST], marks=needs_subset),
+])
+def test_a_full_disk_keeps_the_previous_set(tmp_path, module, extra):
     out = tmp_path / "o"
     p = cli(module, "--out", out, *extra)
     assert p.returncode == 0, p.stderr
