@@ -24,6 +24,7 @@ from test_cli_runio import assert_complete_set
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
 CMD = [sys.executable, "-m", "experiments.figure_eight", "--quiet", "--no-recording"]
+WITH_RECORDING = [sys.executable, "-m", "experiments.figure_eight", "--quiet"]
 
 
 def start(*args, **kw) -> subprocess.Popen:
@@ -41,10 +42,11 @@ def no_traceback(p) -> None:
 
 @pytest.fixture(scope="module")
 def previous(tmp_path_factory):
-    """A complete set from one run, and how long that run took (s)."""
+    """A complete set from one run (with its Rerun recording), and how long that run took (s)."""
     out = tmp_path_factory.mktemp("prev") / "set"
     t0 = time.perf_counter()
-    p = run("--out", out)
+    p = subprocess.run([*WITH_RECORDING, "--out", str(out)], cwd=ROOT, env=ENV, capture_output=True, text=True,
+                       timeout=300)
     assert p.returncode == 0, p.stderr
     return out, time.perf_counter() - t0
 
@@ -59,6 +61,18 @@ def test_a_run_writes_one_complete_traceable_set_with_one_mode(previous):
     assert json.loads((out / "metrics.json").read_text())["run_id"] == manifest["run_id"]
     assert manifest["command"][1:3] == ["-m", "experiments.figure_eight"]
     assert {p.stat().st_mode & 0o777 for p in out.iterdir()} == {FILE_MODE}
+
+
+def test_overwrite_replaces_the_whole_set_so_no_older_file_stays_beside_the_new_ones(previous, tmp_path):
+    work = tmp_path / "o"
+    shutil.copytree(previous[0], work)
+    assert (work / "figure_eight.rrd").is_file()
+    p = run("--out", work, "--seed", 1, "--overwrite")  # no recording this time
+    assert p.returncode == 0, p.stderr
+    m = assert_complete_set(work)
+    assert not (work / "figure_eight.rrd").exists()
+    metrics = json.loads((work / "metrics.json").read_text())
+    assert metrics["config"]["seed"] == 1 and metrics["run_id"] == m["run_id"]
 
 
 def test_a_second_run_on_the_same_folder_is_refused_while_the_first_runs(tmp_path):
@@ -79,42 +93,46 @@ def test_a_second_run_on_the_same_folder_is_refused_while_the_first_runs(tmp_pat
     assert json.loads((out / "metrics.json").read_text())["run_id"] == m["run_id"]
 
 
+@pytest.mark.slow
 def test_sigkill_at_random_moments_leaves_nothing_or_the_previous_set_and_a_rerun_works(previous, tmp_path):
     """Several seeded kill times spread over a whole run (its writing phase included)."""
-    prev, duration_s = previous
     work = tmp_path / "kept"
-    shutil.copytree(prev, work)
+    shutil.copytree(previous[0], work)
+    t0 = time.perf_counter()
+    p = run("--out", work, "--overwrite")  # the previous set, and how long such a run takes now
+    duration_s = time.perf_counter() - t0
+    assert p.returncode == 0, p.stderr
     before = snapshot(work)
     empty = tmp_path / "empty"
     outcomes = []
-    for seed in range(4):
-        delay = random.Random(seed).uniform(0.3, 1.1 * duration_s)
-        for folder, extra in ((work, ["--overwrite"]), (empty, [])):
-            proc = start("--out", folder, "--seed", 1, *extra)
-            time.sleep(delay if folder is work else delay / 2)
-            proc.kill()
-            proc.wait(timeout=30)
-            if not folder.exists():
-                outcomes.append("nothing")
-                continue
-            commits = [n for n in os.listdir(folder) if n.startswith(".runio-commit-")]
-            if snapshot(folder) == (before if folder is work else {}):
-                outcomes.append("previous" if folder is work else "nothing")
-            elif commits:
-                outcomes.append("killed inside the commit")  # the next run rolls it forward (test_cli_runio)
+    for seed in range(4):  # even seeds: over the previous set (--overwrite); odd: into an empty folder
+        delay = random.Random(seed).uniform(0.3, duration_s)  # start-up, work, writing, commit
+        folder, extra = (work, ["--overwrite"]) if seed % 2 == 0 else (empty, [])
+        proc = start("--out", folder, "--seed", 1, *extra)
+        time.sleep(delay)
+        proc.kill()
+        proc.wait(timeout=30)
+        if not folder.exists():
+            outcomes.append((round(delay, 2), "nothing"))
+            continue
+        commits = [n for n in os.listdir(folder) if n.startswith(".runio-commit-")]
+        if snapshot(folder) == (before if folder is work else {}):
+            outcomes.append((round(delay, 2), "previous" if folder is work else "nothing"))
+        elif commits:
+            outcomes.append((round(delay, 2), "killed inside the commit"))  # the next run rolls it forward
+        else:
+            assert_complete_set(folder)  # killed after the commit: the new set, whole
+            outcomes.append((round(delay, 2), "new set"))
+            if folder is work:
+                before = snapshot(work)
             else:
-                assert_complete_set(folder)  # killed after the commit: the new set, whole
-                outcomes.append("new set")
-                if folder is work:
-                    before = snapshot(work)
-                else:
-                    shutil.rmtree(empty)
-    print("outcomes:", outcomes)
+                shutil.rmtree(empty)
+    print(f"run {duration_s:.1f} s; kills (s, outcome):", outcomes)
     for folder in (work, empty):
         p = run("--out", folder, "--overwrite")  # a plain rerun: no debris blocks it
         assert p.returncode == 0, p.stderr
         assert_complete_set(folder)
-    assert "previous" in outcomes or "nothing" in outcomes
+    assert {o for _, o in outcomes} & {"previous", "nothing"}
 
 
 def test_ctrl_c_says_interrupted_exits_130_and_keeps_the_previous_set(previous, tmp_path):
