@@ -220,33 +220,13 @@ def _simulate_stepwise(
     dt = robot.dt
     ctrl = d.ctrl
     servo = robot._mode == "servo"
-    measured = False
     if servo:
         ctrl_path = servo_ctrl(robot, q_d, qd_d, qdd_d)
+    elif not robot.plant.is_ideal:
+        return _simulate_ct_measured(robot, t0, q_d, qd_d, qdd_d)
     else:
         kp, kd = robot.ct_omega**2, 2.0 * robot.ct_omega
         model_p, data_p = robot.kin.model, robot.kin.data
-        plant, cm = robot.plant, robot.controller_model
-        # on a non-ideal plant the loop closes through the encoders (quantised, noisy), the
-        # velocity is their filtered difference (FRI reports positions only), and the reference
-        # is read ahead by the delay the controller assumes
-        measured = not plant.is_ideal
-        if measured:
-            lead = int(round(cm.loop_delay_s / dt))
-            ref = np.minimum(np.arange(K) + lead, K - 1)
-            q_r, qd_r, qdd_r = q_d[ref], qd_d[ref], qdd_d[ref]
-            tau_ff = friction_torques(cm, qd_r, qdd_r)
-            if robot.servo_feedforward == "contact":
-                stride = max(1, int(round(0.01 / dt)))
-                idx = np.unique(np.r_[np.arange(0, K, stride), K - 1])
-                tau_ff += _interp_rows(idx, pen_contact_torques(robot, q_r[idx], qd_r[idx], pen_force(robot)), K)
-            alpha = dt / (VELOCITY_FILTER_S + dt)
-            v_lag = int(round((VELOCITY_FILTER_S + 0.5 * dt) / dt))
-            noise = (robot.encoder_rng.normal(0.0, plant.encoder_noise_rad, (K, N_JOINTS))
-                     if plant.encoder_noise_rad > 0 else np.zeros((K, N_JOINTS)))
-            quantum = plant.encoder_resolution_rad
-            q_prev = encoder_reading(d.qpos[:N_JOINTS], plant, None)
-            v_f = np.zeros(N_JOINTS)
     qpos, qvel = d.qpos, d.qvel
     act_force, gravcomp = d.actuator_force, d.qfrc_gravcomp
     wall0 = time.perf_counter()
@@ -255,16 +235,6 @@ def _simulate_stepwise(
         sim_slide[k] = qpos[slide]
         if servo:
             ctrl[:N_JOINTS] = ctrl_path[k]
-        elif measured:
-            q_m = qpos[:N_JOINTS] + noise[k]  # the encoders: noisy, quantised (sim.plant.encoder_reading)
-            if quantum > 0:
-                q_m = np.round(q_m / quantum) * quantum
-            v_f += alpha * ((q_m - q_prev) / dt - v_f)
-            q_prev = q_m
-            # feedback against the reference at the measurement's time (the filtered velocity lags by
-            # its time constant plus half a step), feed-forward of the reference when the torque lands
-            a_ref = qdd_r[k] + kp * (q_d[k] - q_m) + kd * (qd_d[max(k - v_lag, 0)] - v_f)
-            ctrl[:N_JOINTS] = pin.rnea(model_p, data_p, q_m, v_f, a_ref) + tau_ff[k]
         else:
             q, v = qpos[:N_JOINTS], qvel[:N_JOINTS]
             a_ref = qdd_d[k] + kp * (q_d[k] - q) + kd * (qd_d[k] - v)
@@ -273,7 +243,7 @@ def _simulate_stepwise(
         if servo:
             sim_tau[k] = act_force[:N_JOINTS] + gravcomp[:N_JOINTS]
         else:
-            sim_tau[k] = act_force[:N_JOINTS] if measured else ctrl[:N_JOINTS]
+            sim_tau[k] = ctrl[:N_JOINTS]
         if d.ncon:
             con = d.contact
             for i in range(d.ncon):
@@ -297,6 +267,78 @@ def _simulate_stepwise(
         contact_t=t0 + np.asarray(c_k, dtype=float) * dt,
         contact_world=np.asarray(c_pos).reshape(-1, 3),
         contact_force_n=np.asarray(c_f),
+        wall_s=wall,
+    )
+
+
+def _simulate_ct_measured(
+    robot: "Rig", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray
+) -> StepLog:
+    """Computed torque on a non-ideal plant: the loop closes through the encoders.
+
+    Each step: encoder angles q_m (true + noise, quantised), velocity v_f = first-order filter
+    (time constant VELOCITY_FILTER_S) of their difference (FRI reports positions only), and
+
+        tau = RNEA(q_m, v_f, qddot_r + Kp (q_d - q_m) + Kd (qdot_d(t - lag) - v_f)) + tau_ff(r)
+
+    with feedback against the reference at the measurement's time (lag: the filter's), and the
+    feed-forward (qddot, believed joint friction and armature, pen contact) read ahead by the
+    delay the controller believes in (r = k + lead), so it lands on time through the plant's
+    actuator delay. Contacts are read from the ink sensor, as in the rollout.
+    """
+    m, d = robot.model, robot.data
+    K = len(q_d)
+    dt = robot.dt
+    plant, cm = robot.plant, robot.controller_model
+    kp, kd = robot.ct_omega**2, 2.0 * robot.ct_omega
+    model_p, data_p = robot.kin.model, robot.kin.data
+    lead = int(round(cm.loop_delay_s / dt))
+    ref = np.minimum(np.arange(K) + lead, K - 1)
+    qd_r, qdd_r = qd_d[ref], qdd_d[ref]
+    tau_ff = friction_torques(cm, qd_r, qdd_r)
+    if robot.servo_feedforward == "contact":
+        stride = max(1, int(round(0.01 / dt)))
+        idx = np.unique(np.r_[np.arange(0, K, stride), K - 1])
+        tau_ff += _interp_rows(idx, pen_contact_torques(robot, q_d[ref][idx], qd_r[idx], pen_force(robot)), K)
+    alpha = dt / (VELOCITY_FILTER_S + dt)
+    v_lag = int(round((VELOCITY_FILTER_S + 0.5 * dt) / dt))
+    # the reference part of the commanded acceleration, precomputed: qddot_r + Kp q_d + Kd qdot_d(t - lag)
+    a_ref0 = qdd_r + kp * q_d + kd * qd_d[np.maximum(np.arange(K) - v_lag, 0)]
+    noise = (robot.encoder_rng.normal(0.0, plant.encoder_noise_rad, (K, N_JOINTS))
+             if plant.encoder_noise_rad > 0 else np.zeros((K, N_JOINTS)))
+    quantum = plant.encoder_resolution_rad
+    sens = np.empty((K, m.nsensordata))
+    q_prev = encoder_reading(d.qpos[:N_JOINTS], plant, None)
+    v_f = np.zeros(N_JOINTS)
+    qpos, ctrl, sensordata = d.qpos, d.ctrl, d.sensordata
+    rnea, step = pin.rnea, mujoco.mj_step
+    wall0 = time.perf_counter()
+    for k in range(K):
+        q_m = qpos[:N_JOINTS] + noise[k]  # the encoders: noisy, quantised (sim.plant.encoder_reading)
+        if quantum > 0:
+            q_m = np.round(q_m / quantum) * quantum
+        v_f += alpha * ((q_m - q_prev) / dt - v_f)
+        q_prev = q_m
+        ctrl[:N_JOINTS] = rnea(model_p, data_p, q_m, v_f, a_ref0[k] - kp * q_m - kd * v_f) + tau_ff[k]
+        step(m, d)  # forward at t_k (forces, contacts, sensors), then integrate to t_k+1
+        sens[k] = sensordata
+        if k % CHECK_EVERY == 0 or k == K - 1:
+            check_step_state(robot, k, t0 + (k + 1) * dt)
+    wall = time.perf_counter() - wall0
+    sim_t = t0 + np.arange(K) * dt
+    a = robot.sensor_adr
+    found = sens[:, a["ink_found"]] > 0.5
+    force = np.where(found, sens[:, a["ink_force"]], 0.0)
+    hit = found & (force > 0.0)
+    return StepLog(
+        sim_t=sim_t,
+        sim_q=sens[:, a["q"]].copy(),
+        sim_tau=sens[:, a["jtau"]].copy(),  # the torque the joints received (delayed, clamped at the limits)
+        sim_force_n=force,
+        sim_slide_m=sens[:, a["slide"]].copy(),
+        contact_t=sim_t[hit],
+        contact_world=sens[hit][:, a["ink_pos"]],
+        contact_force_n=force[hit],
         wall_s=wall,
     )
 
@@ -335,6 +377,8 @@ class DrawingResult:
     notes: list[str] = field(default_factory=list)
     plant: dict = field(default_factory=dict)  # the simulated plant, ``sim.plant.Plant.to_dict()``
     controller_model: dict = field(default_factory=dict)  # the controller's beliefs (``ControllerModel.to_dict()``)
+    #: simulated seconds per CPU second of this process (one core; insensitive to other jobs' load)
+    cpu_realtime_factor: float = float("nan")
 
     def metrics(self) -> dict[str, float | str | bool | list[str]]:
         """The scalar summary written to ``drawing.json``."""
@@ -346,6 +390,7 @@ class DrawingResult:
             "torque_limit_exceeded": self.torque_limit_exceeded,
             "realtime_factor": self.realtime_factor,
             "wall_time_s": self.wall_time_s,
+            "cpu_realtime_factor": self.cpu_realtime_factor,
             "mean_force_n": self.mean_force_n,
             "control": self.control,
             "rate_hz": self.rate_hz,
@@ -379,7 +424,7 @@ def draw(robot: "Rig", path_xy: np.ndarray, rate_hz: float = 50.0) -> DrawingRes
     the joints' speed limits, ``IKError`` for an unreachable sample and
     ``UnstableSimulationError`` if the physics blows up.
     """
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     path = validate_path(path_xy, rate_hz)
     check_in_area(path, robot.drawing_area_half_m)
     rate_hz = float(rate_hz)
@@ -466,4 +511,5 @@ def draw(robot: "Rig", path_xy: np.ndarray, rate_hz: float = 50.0) -> DrawingRes
         notes=notes,
         plant=robot.plant.to_dict(),
         controller_model=robot.controller_model.to_dict(),
+        cpu_realtime_factor=sim_duration / max(time.process_time() - cpu0, 1e-9),
     )

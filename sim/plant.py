@@ -273,8 +273,8 @@ class Plant:
 
     @property
     def is_ideal(self) -> bool:
-        """True when the plant is today's ideal world (the model files unchanged, gravcomp on)."""
-        return self == Plant()
+        """True when the plant is today's ideal world (the model files unchanged, gravcomp on), whatever its name."""
+        return dataclasses.replace(self, name="ideal") == Plant()
 
 
 PLANT_PRESETS = ("ideal", "realistic")
