@@ -62,6 +62,7 @@ from .errors import SimError
 __all__ = [
     "Plant",
     "PLANT_PRESETS",
+    "EFFECTS",
     "resolve_plant",
     "apply_plant",
     "encoder_reading",
@@ -241,6 +242,20 @@ class Plant:
             pen_friction=float(u(0.15, 0.40)),
         )
 
+    @classmethod
+    def with_effects(cls, effects: "str | tuple[str, ...] | list[str]", source: "Plant | None" = None) -> "Plant":
+        """The ideal plant with only the named effects (keys of ``EFFECTS``) taken from ``source``
+        (default: the realistic preset), e.g. ``Plant.with_effects("table")`` for an ablation."""
+        names = (effects,) if isinstance(effects, str) else tuple(effects)
+        unknown = [e for e in names if e not in EFFECTS]
+        if unknown or not names:
+            raise SimError(f"unknown plant effects {unknown or names!r}; expected some of {sorted(EFFECTS)}")
+        src = source if source is not None else cls.preset("realistic")
+        if not isinstance(src, Plant):
+            raise SimError(f"source must be a Plant; got {type(src).__name__}")
+        fields = {f for e in names for f in EFFECTS[e]}
+        return cls(name="+".join(names), **{f: getattr(src, f) for f in sorted(fields)})
+
     def replace(self, **changes: Any) -> "Plant":
         """A copy with some fields changed (validated), e.g. ``plant.replace(table_dz_m=0.003)``."""
         return dataclasses.replace(self, **changes)
@@ -278,6 +293,18 @@ class Plant:
 
 
 PLANT_PRESETS = ("ideal", "realistic")
+
+#: the plant's effects, each a group of fields (for ablations: ``Plant.with_effects``)
+EFFECTS: dict[str, tuple[str, ...]] = {
+    "joint_friction": ("armature_kg_m2", "damping_n_m_s", "frictionloss_n_m"),
+    "no_sim_gravcomp": ("sim_gravcomp",),
+    "model_errors": ("sim_gravcomp", "mass_error", "com_error_m"),  # wrong masses matter only without gravcomp
+    "control_rate_delay": ("control_period_s", "loop_delay_steps"),
+    "encoders": ("encoder_resolution_rad", "encoder_noise_rad"),
+    "calibration": ("joint_offset_rad", "link_length_error_m"),
+    "table": ("table_dz_m", "table_tilt_rad"),
+    "pen_friction": ("pen_friction",),
+}
 
 
 def resolve_plant(plant: "str | Plant | dict | None") -> Plant:

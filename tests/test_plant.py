@@ -7,6 +7,8 @@ import json
 import mujoco
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sim import DrawingRobot, Plant, SimError
 from sim.control import ControllerModel
@@ -221,3 +223,24 @@ def test_teaching_on_realistic_plant_holds_the_arm_and_records_quantised_encoder
     q = rec.q
     quantum = realistic.plant.encoder_resolution_rad
     assert np.allclose(np.round(q / quantum) * quantum, q, atol=1e-12, rtol=0)
+
+
+def test_with_effects_takes_only_the_named_fields():
+    from sim.plant import EFFECTS
+
+    r = Plant.preset("realistic")
+    t = Plant.with_effects("table")
+    assert t.table_dz_m == r.table_dz_m and t.table_tilt_rad == r.table_tilt_rad
+    assert t.sim_gravcomp and t.frictionloss_n_m == (0.0,) * 7 and t.control_period_s == 0.002
+    every = Plant.with_effects(list(EFFECTS))
+    assert every.replace(name="realistic") == r  # the effects cover every field of the preset
+    with pytest.raises(SimError, match="unknown plant effects"):
+        Plant.with_effects("gremlins")
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_any_sampled_plant_round_trips_and_is_valid(seed):
+    p = Plant.sample(np.random.default_rng(seed))
+    assert Plant.from_dict(json.loads(json.dumps(p.to_dict()))) == p
+    assert not p.is_ideal and 1 <= p.loop_delay_steps <= 4
