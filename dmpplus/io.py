@@ -37,7 +37,7 @@ def register_kind(kind: str, loader) -> None:
 MAX_FILE_BYTES = 256 << 20
 #: Depth of each state array in the file (number of list levels).
 _DEPTH = {"centers": 1, "widths": 1, "weights": 2, "biases": 2, "start": 1, "goal": 1, "z0": 1,
-          "updated_kernels": 1, "spring_offset": 1}
+          "updated_kernels": 1, "spring_offset": 1, "goal_velocity": 1}
 
 
 def _path(path, action: str) -> Path:
@@ -150,9 +150,16 @@ def model_from_dict(data: Any, source: str, expected=None):
     if not isinstance(params, dict) or not isinstance(raw, dict):
         bad("'params' and 'state' must be JSON objects")
     expected_params = cls(2).get_params()
-    if set(params) != set(expected_params):
-        bad(f"'params' must have exactly the fields {sorted(expected_params)}; got {sorted(params)}")
+    # options written only when not at their defaults (goal scaling, learned final velocity; issue 12)
+    optional = {"scaling": str, "final_velocity": bool}
+    if set(params) - set(optional) != set(expected_params):
+        bad(f"'params' must have exactly the fields {sorted(expected_params)} (and optionally "
+            f"{sorted(optional)}); got {sorted(params)}")
     for k, val in params.items():
+        if k in optional:
+            if type(val) is not optional[k]:
+                bad(f"params[{k!r}] = {val!r} must be {'a string' if optional[k] is str else 'true or false'}")
+            continue
         want_int, want_str = k == "n_kernels", k == "fit"
         if want_int and not _is_int(val) or want_str and not isinstance(val, str) or (
                 not want_int and not want_str and not _is_number(val)):
