@@ -130,20 +130,32 @@ def hermite(y0: np.ndarray, y1: np.ndarray, m0: np.ndarray, m1: np.ndarray, s: n
     return (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * m0 + (3 * s2 - 2 * s3) * y1 + (s3 - s2) * m1
 
 
-def sample_nodes(nodes: np.ndarray, q: np.ndarray, snap: float = 1e-6) -> np.ndarray:
+#: A fractional node index within this relative distance of an integer is that node (rounding of
+#: ``(t - t0) / h`` is ~1e-15 relative; snapping moves a sample by at most 1e-9 of its time).
+NODE_SNAP = 1e-9
+
+
+def node_tolerance(q: np.ndarray, t_abs: np.ndarray | float = 0.0, h: float = 1.0) -> np.ndarray:
+    """How far (in nodes) a fractional node index ``q = (t - t0) / h`` may sit from an integer and
+    still be that node: ``NODE_SNAP`` relative, plus the rounding of times of magnitude ``t_abs``
+    (``|t| + |t0|``) measured in steps of ``h`` seconds."""
+    return NODE_SNAP * np.maximum(1.0, np.abs(q)) + 64.0 * np.finfo(float).eps * np.asarray(t_abs) / h
+
+
+def sample_nodes(nodes: np.ndarray, q: np.ndarray, tol: np.ndarray | float | None = None) -> np.ndarray:
     """The movement through Euler nodes ``nodes`` ``(K, D)`` (``K >= 2``) at fractional node indices ``q``.
 
     Between nodes ``k`` and ``k + 1`` it is the cubic Hermite interpolant whose tangent (per step)
     at node ``k >= 1`` is ``(y[k+1] - y[k-1]) / 2``: the mean of the two adjacent Euler steps
     ``a z[k-1]`` and ``a z[k]`` (an Euler step moves ``y`` by exactly ``a z``), i.e. the velocity
     the Euler states themselves give at the node, to second order. At node 0 it is the first step
-    ``y[1] - y[0] = a z[0]``, the start velocity. ``q`` within ``snap`` of an integer returns that
-    node bit for bit, so a grid that lands on nodes reproduces the Euler states exactly. Needs
+    ``y[1] - y[0] = a z[0]``, the start velocity. ``q`` within ``tol`` (default
+    :func:`node_tolerance`) of an integer returns that node bit for bit, so a grid that lands on nodes reproduces the Euler states exactly. Needs
     ``q <= K - 2`` for the central tangent at the right node (``K - 1`` falls back to a one-sided one).
     """
     last = nodes.shape[0] - 1
     r = np.rint(q)
-    on = np.abs(q - r) <= snap * np.maximum(1.0, r)
+    on = np.abs(q - r) <= (node_tolerance(q) if tol is None else tol)
     if on.all():
         return nodes[r.astype(np.int64)]
     qs = np.where(on, r, q)

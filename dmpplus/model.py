@@ -13,6 +13,7 @@ import numpy as np
 
 from . import _validation as v
 from .dynamics import euler_step, euler_step_limit, forcing_targets, hermite, integrate, phase, sample_nodes
+from .dynamics import NODE_SNAP, node_tolerance
 from .dynamics import max_step as accepted_step
 from .errors import DMPError
 from .kernels import chunk_rows, gaussian_basis, place_kernels, truncated_basis, truncation_radius
@@ -447,8 +448,9 @@ class _MovementPrimitive:
         n_sub = self._substeps(s, tau, max_step)
         h = self._node_step(s, n_sub) * tau  # node spacing in playback seconds
         q = (t - t[0]) / h
+        tol = node_tolerance(q, np.abs(t) + abs(t[0]), h)
         q_last = float(q[-1])
-        on_node = abs(q_last - round(q_last)) <= 1e-6 * max(1.0, round(q_last))
+        on_node = abs(q_last - round(q_last)) <= tol[-1]
         n_nodes = (int(round(q_last)) + 1) if on_node else (int(np.floor(q_last)) + 3)
         n_nodes = max(n_nodes, 3)
         v.check_budget(
@@ -458,7 +460,7 @@ class _MovementPrimitive:
         )
         self._check_step(self._node_step(s), s["n_samples"], "rollout")
         nodes = self._nodes(s, n_nodes, y0, z0, g, n_sub)
-        y = sample_nodes(nodes, q)
+        y = sample_nodes(nodes, q, tol)
         if not np.all(np.isfinite(y)):
             raise DMPError(
                 "the reproduction overflowed (start, goal or start_velocity too far from the demonstration's "
@@ -568,7 +570,7 @@ class DMPStepper:
         c = np.zeros_like(self._yk) if coupling is None else v.point(coupling, self._yk.shape[0], "coupling")
         q_end = self._q + dt / self._h
         r = round(q_end)
-        if abs(q_end - r) <= 1e-6 * max(1.0, r):
+        if abs(q_end - r) <= NODE_SNAP * max(1.0, r):
             q_end = float(r)
         n_steps = int(np.floor(q_end)) - self._k
         if n_steps > self.max_steps_per_call:
