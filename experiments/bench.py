@@ -103,9 +103,10 @@ def our_adapters() -> list[Adapter]:
         ver = getattr(dp, "__version__", None)
 
     def rollout(model, t):
-        # rollout() without arguments returns a reproduction cached on the model (it is built
-        # on the first call); rollout(t) on the same training grid recomputes it, so that is
-        # what is timed. measure() checks that both agree.
+        # the model caches its training-grid reproduction and forcing term (built on the first
+        # call); _after_fit() drops them, so every timed rollout(t) recomputes both, as a peer
+        # does. measure() checks that rollout(t) and rollout() agree.
+        model._after_fit()
         return model.rollout(t)
 
     def mk(name, factory, params):
