@@ -291,7 +291,7 @@ class CartesianDMPPlus:
         the attractor while the movement runs. Returns a new model; every other kernel's parameters
         are bit-identical.
         """
-        from .update import _relearn, align_to_movement
+        from .update import _relearn
 
         self._require_fitted("update")
         for k in _LAYOUT_OPTIONS:
