@@ -16,7 +16,7 @@ from .dynamics import euler_step, euler_step_limit, forcing_targets, hermite, in
 from .dynamics import max_step as accepted_step
 from .errors import DMPError
 from .generalization import SCALINGS, learned_velocity_drive, playback, subtract_final_velocity
-from .kernels import CHUNK_ROWS, gaussian_basis, place_kernels, truncated_basis, truncation_radius
+from .kernels import chunk_rows, gaussian_basis, place_kernels, truncated_basis, truncation_radius
 from .regression import global_least_squares, lwr_with_bias, lwr_without_bias
 
 FIT_MODES = ("lwr", "global")
@@ -30,6 +30,8 @@ class _MovementPrimitive:
     #: Default width constant S of eq. (11), chosen by measurement (see README, "Choice of S").
     default_width: ClassVar[float] = 1.0
     _has_bias: ClassVar[bool] = False
+    #: Constructor options a subclass adds (named in the message for an unknown option).
+    _own_options: ClassVar[tuple[str, ...]] = ()
 
     def __init__(
         self,
@@ -43,8 +45,20 @@ class _MovementPrimitive:
         alpha_x: float | None = None,
         scaling: str = "none",
         final_velocity: bool = False,
+        **unknown,
     ) -> None:
+        if unknown:
+            accepted = ["n_kernels", "width", "fit", "ridge", "alpha_z", "beta_z", "alpha_x", "scaling", "final_velocity", *self._own_options]
+            raise DMPError(
+                f"{type(self).__name__}() got unknown option(s) {', '.join(sorted(unknown))}; it accepts {', '.join(accepted)}"
+            )
         self._n_kernels_config = v.kernel_count(n_kernels)
+        if self._n_kernels_config > v.MAX_KERNELS:
+            raise DMPError(
+                f"n_kernels = {self._n_kernels_config} is more than any fit can support within the "
+                f"{v.TIME_BUDGET:.0f} s budget (a fit needs at least N + 2 samples and costs about "
+                f"{v.SECONDS_PER_BASIS_ENTRY:g} s per sample and kernel); use n_kernels <= {v.MAX_KERNELS}"
+            )
         if scaling not in SCALINGS:
             raise DMPError(f"scaling must be one of {SCALINGS} (see dmpplus.generalization); got {scaling!r}")
         if not isinstance(final_velocity, bool):
@@ -59,10 +73,25 @@ class _MovementPrimitive:
         self.alpha_z = v.positive_float(alpha_z, "alpha_z")
         self.beta_z = v.positive_float(self.alpha_z / 4.0 if beta_z is None else beta_z, "beta_z")
         self.alpha_x = v.positive_float(self.alpha_z / 3.0 if alpha_x is None else alpha_x, "alpha_x")
+        if not np.isfinite(self.alpha_z * self.beta_z):
+            raise DMPError(f"alpha_z * beta_z = {self.alpha_z:g} * {self.beta_z:g} overflows; use smaller gains")
+        self._check_kernel_placement()
         self._state: dict[str, Any] | None = None
         self._reproduction: np.ndarray | None = None  # cached rollout on the training grid, (P, D)
         self._node_drive_cache: np.ndarray | None = None  # the drive of eq. (1) at the training nodes
         self._online: dict[str, Any] | None = None  # partial_fit's running moments
+
+    def _check_kernel_placement(self) -> None:
+        """Refuse gains whose kernels of eq. (11) cannot be represented (centres or widths under/overflow)."""
+        with np.errstate(all="ignore"):
+            c, h = place_kernels(self._n_kernels_config, self.alpha_x, self.width)
+        ok = np.all(c > 1e-300) and np.all(np.diff(c) < 0) and np.all(np.isfinite(h)) and np.all(h < 1e300)
+        if not ok:
+            raise DMPError(
+                f"alpha_x = {self.alpha_x:g} with {self._n_kernels_config} kernels places kernel centres "
+                f"down to exp(-alpha_x) = {np.exp(-self.alpha_x):.3g}, where eq. (11)'s widths "
+                f"S / (c_(i+1) - c_i)^2 overflow; use a smaller alpha_x (the default is alpha_z / 3)"
+            )
 
     # ------------------------------------------------------------------ parameters
     @property
@@ -152,6 +181,7 @@ class _MovementPrimitive:
             return np.zeros(0, dtype=np.int64)
         return np.asarray(self._state["updated_kernels"], dtype=np.int64).copy()
 
+    @v.keyword_checked
     def partial_fit(self, t_chunk, y_chunk, *, duration=None, goal=None, forgetting: float = 1.0):
         """Online learning from a demonstration that arrives in chunks (recursive least squares).
 
@@ -199,6 +229,7 @@ class _MovementPrimitive:
         raise NotImplementedError
 
     # ------------------------------------------------------------------ learning
+    @v.keyword_checked
     def fit(self, t, y):
         """Learn from a demonstration: ``t`` ``(P,)`` seconds on a uniform grid, ``y`` ``(P,)`` or ``(P, D)``.
 
@@ -209,6 +240,7 @@ class _MovementPrimitive:
         dt = v.require_uniform(t)
         duration = float(t[-1] - t[0])
         self._check_step(dt / duration, t.shape[0], "fit")
+        self._check_size(t.shape[0], y2.shape[1])
         goal = y2[-1].copy()
         f, z0 = forcing_targets(y2, dt, duration, goal, self.alpha_z, self.beta_z)
         goal_velocity = None
@@ -217,6 +249,11 @@ class _MovementPrimitive:
         x = phase(np.arange(f.shape[0]) * dt, duration, self.alpha_x)
         centers, widths = place_kernels(self._n_kernels_config, self.alpha_x, self.width)
         weights, biases = self._regress(x, f, centers, widths)
+        if not (np.all(np.isfinite(weights)) and (biases is None or np.all(np.isfinite(biases)))):
+            raise DMPError(
+                "the fit produced non-finite parameters (an ill-conditioned problem: the targets of eq. (7) "
+                f"reach {np.abs(f).max():.3g}); use fewer kernels, smaller gains or a smoother demonstration"
+            )
         self._state = {
             "centers": centers,
             "widths": widths,
@@ -287,6 +324,24 @@ class _MovementPrimitive:
                 f"use at least {need} samples over the movement (got {n_samples}), or smaller alpha_z/beta_z"
             )
 
+    def _check_size(self, n_samples: int, n_dims: int) -> None:
+        """Refuse a fit the data cannot support, or whose memory or time would exceed the budget."""
+        n = self._n_kernels_config
+        if n > n_samples - 2:
+            raise DMPError(
+                f"n_kernels = {n} is more than the demonstration can support: {n_samples} samples give "
+                f"{n_samples - 2} forcing targets (eq. 7), fewer than one per kernel; use n_kernels <= "
+                f"{max(2, n_samples - 2)} or a longer/denser demonstration"
+            )
+        n_params = None if self.fit_mode == "lwr" else (2 * n if self._has_bias else n)
+        n_bytes, seconds = v.fit_cost(n_samples, n, n_dims, n_params)
+        v.check_budget(
+            n_bytes,
+            f"fit={self.fit_mode!r} with {n} kernels on {n_samples} samples",
+            "fewer kernels" + (", or fit='lwr' (no Gram matrix)" if n_params else "") + ", or fewer samples",
+            seconds,
+        )
+
     def _nodes(self, s, n_nodes: int, y0, z0, g, n_sub: int = 1, play=None) -> np.ndarray:
         """Euler states ``y`` at nodes ``0..n_nodes-1`` ``(n_nodes, D)`` for the given endpoints.
 
@@ -310,18 +365,23 @@ class _MovementPrimitive:
             s = self._state
             self._check_step(self._node_step(s), s["n_samples"], "rollout")
             f = self._node_drive(s, s["n_samples"])
-            self._reproduction = integrate(
+            y = integrate(
                 f, s["start"], s["z0"], s["goal"], s["dt"] / s["duration"], self.alpha_z, self.beta_z, s["n_samples"]
             )
-            self._reproduction.setflags(write=False)
+            if not np.all(np.isfinite(y)):
+                raise DMPError("the reproduction overflowed: the learned parameters are not usable (refit the model)")
+            y.setflags(write=False)
+            self._reproduction = y
         return self._reproduction
 
     # ------------------------------------------------------------------ evaluation
+    @v.keyword_checked
     def phase(self, t) -> np.ndarray:
         """Phase ``x`` of eq. (2) at times ``t`` (seconds since the start of the movement)."""
         s = self._require_fitted("phase")
         return phase(v.finite_array(t, "t"), s["duration"], self.alpha_x)
 
+    @v.keyword_checked
     def forcing_term(self, x) -> np.ndarray:
         """The learned forcing term at phase values ``x`` ``(P,)``: ``(P, D)`` (``(P,)`` if fitted 1-D)."""
         s = self._require_fitted("forcing_term")
@@ -333,11 +393,13 @@ class _MovementPrimitive:
 
     def _forcing(self, x: np.ndarray, s: dict[str, Any]) -> np.ndarray:
         out = np.empty((x.shape[0], s["weights"].shape[1]))
-        for a in range(0, x.shape[0], CHUNK_ROWS):
-            b = min(x.shape[0], a + CHUNK_ROWS)
+        rows = chunk_rows(2 * s["centers"].shape[0])
+        for a in range(0, x.shape[0], rows):
+            b = min(x.shape[0], a + rows)
             out[a:b] = self._forcing_chunk(x[a:b], s)
         return out
 
+    @v.keyword_checked
     def forcing_targets(self, t, y) -> tuple[np.ndarray, np.ndarray]:
         """Phase and targets of eq. (7) for a demonstration, as learned by :meth:`fit`.
 
@@ -368,6 +430,7 @@ class _MovementPrimitive:
         n = int(np.ceil(h / max_step * (1.0 - 1e-12)))
         return max(1, n)
 
+    @v.keyword_checked
     def rollout(
         self, t=None, *, start=None, goal=None, duration=None, start_velocity=None, max_step=None,
         goal_velocity=None, coupling=None,
@@ -392,7 +455,7 @@ class _MovementPrimitive:
         times; tested). This is movement_primitives' ``int_dt`` idea, with the default step the
         one the forcing term was learned for (eq. (7) inverts Euler on it), so the default
         reproduction is the demonstration's Euler-consistent one rather than a finer Euler
-        solution that departs from it (by 0.4 mm on the 10 s figure eight at dt / 4). A finer
+        solution that departs from it (measured: by 1.5 mm on the 10 s, 0.2 m figure eight, N = 20, at dt / 4). A finer
         ``max_step`` integrates eq. (1) more closely instead. Returns ``(P, D)``, or ``(P,)`` if
         fitted on a 1-D demonstration.
 
@@ -435,8 +498,14 @@ class _MovementPrimitive:
         self._check_step(self._node_step(s), s["n_samples"], "rollout")
         nodes = self._nodes(s, n_nodes, y0, z0, g, n_sub, play)
         y = sample_nodes(nodes, q)
+        if not np.all(np.isfinite(y)):
+            raise DMPError(
+                "the reproduction overflowed (start, goal or start_velocity too far from the demonstration's "
+                f"scale: |y| exceeds {np.abs(nodes[np.isfinite(nodes)]).max(initial=0.0):.3g}); use values of the demonstration's scale"
+            )
         return y[:, 0] if s["one_dim"] else y
 
+    @v.keyword_checked
     def stepper(self, *, start=None, goal=None, duration=None, start_velocity=None, max_step=None,
                 goal_velocity=None) -> "DMPStepper":
         """A closed-loop integrator on the model's own step, with a coupling term (see :class:`DMPStepper`)."""
@@ -462,6 +531,7 @@ class _MovementPrimitive:
         return with_parameters(self, vec)
 
     # ------------------------------------------------------------------ persistence
+    @v.keyword_checked
     def save(self, path) -> None:
         """Write the model to ``path`` as versioned JSON (atomic; a round trip is bit-identical)."""
         from .io import save_model
@@ -469,6 +539,7 @@ class _MovementPrimitive:
         save_model(self, path)
 
     @classmethod
+    @v.keyword_checked
     def load(cls, path):
         """Read a model written by :meth:`save`; refuses files of another kind."""
         from .io import load_model
@@ -553,6 +624,7 @@ class DMPStepper:
             y1 = y1 + self._h * self._cv  # a velocity-level coupling term (dmpplus.coupling)
         return y1, z1
 
+    @v.keyword_checked
     def step(self, dt: float, coupling=None) -> np.ndarray:
         """Advance by ``dt`` s; ``coupling``: ``(D,)`` added to ``tau dz/dt``, or :mod:`dmpplus.coupling` term(s).
 
@@ -650,6 +722,7 @@ class DMPPlus(_MovementPrimitive):
     kind = "DMPPlus"
     default_width = 4.0
     _has_bias = True
+    _own_options = ("truncation", "epsilon")
 
     def __init__(self, n_kernels: int = 10, *, truncation: float = 3.0, epsilon: float = 1e-8, **kwargs) -> None:
         super().__init__(n_kernels, **kwargs)
@@ -666,6 +739,7 @@ class DMPPlus(_MovementPrimitive):
         """Learned local biases ``b_i``, ``(N, D)``."""
         return self._require_fitted("biases")["biases"].copy()
 
+    @v.keyword_checked
     def update(self, t_seg, y_seg, **options) -> "DMPPlus":
         """Algorithm 1: correct the movement by a partial demonstration, re-learning only the kernels it touches.
 
@@ -688,6 +762,7 @@ class DMPPlus(_MovementPrimitive):
 
         return via_point(self, t_s, y_s, **options)
 
+    @v.keyword_checked
     def align(self, t_seg, y_seg, *, align_tol=None) -> np.ndarray:
         """Times on the movement's clock for a segment recorded on its own clock (as ``update(clock="own")``)."""
         from .update import align_to_movement
