@@ -728,30 +728,42 @@ class RhythmicDMPPlus(_RhythmicPrimitive):
     def align(self, t_seg, y_seg) -> np.ndarray:
         """Phases (rad, unwrapped, increasing) on the movement for a segment recorded on its own clock.
 
-        Its first and last samples are matched to the nearest points of the learned cycle, and
-        its samples are spread between those two phases in proportion to their time (the segment
-        is assumed to cover less than one period, at its own constant speed).
+        Its first and last samples are matched to the nearest points of the learned cycle; in
+        between, the segment's own timing (a person starting from rest, lagging, pausing) is
+        discarded: each sample is placed by its fraction of the segment's arc length, at the phase
+        where the learned cycle has covered the same fraction of its arc between those two phases.
+        The corrected stretch is thus traversed with the learned speed profile, scaled to its new length.
         """
         s = self._require_fitted("align")
         t_seg = v.time_vector(t_seg, "t_seg", min_samples=4)
         y2, _ = v.samples(y_seg, t_seg.shape[0], "y_seg")
         self._check_dims(y2, "y_seg")
         ph, cyc = self.limit_cycle()
-        a = ph[int(np.argmin(np.sum((cyc - y2[0]) ** 2, axis=1)))]
-        b = ph[int(np.argmin(np.sum((cyc - y2[-1]) ** 2, axis=1)))]
-        if b <= a:
-            b += TWO_PI
-        return a + (b - a) * (t_seg - t_seg[0]) / (t_seg[-1] - t_seg[0])
+        m = ph.shape[0]
+        ia = int(np.argmin(np.sum((cyc - y2[0]) ** 2, axis=1)))
+        ib = int(np.argmin(np.sum((cyc - y2[-1]) ** 2, axis=1)))
+        if ib <= ia:
+            ib += m
+        k = np.arange(ia, ib + 1)
+        arc0 = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(cyc[k % m], axis=0), axis=1))])
+        arc1 = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(y2, axis=0), axis=1))])
+        if arc0[-1] <= 0.0 or arc1[-1] <= 0.0:
+            raise DMPError("cannot align the segment: it (or the learned path between its ends) does not move")
+        phase_of_k = TWO_PI * k / m
+        out = np.interp(arc1 / arc1[-1], arc0 / arc0[-1], phase_of_k)
+        # samples where the pen stood still share a phase; keep the phases strictly increasing
+        return out + 1e-12 * (phase_of_k[-1] - phase_of_k[0]) * np.arange(out.shape[0]) / out.shape[0]
 
-    def update(self, t_seg, y_seg, *, clock: str = "movement", blend: float = 0.05) -> "RhythmicDMPPlus":
+    def update(self, t_seg, y_seg, *, clock: str = "movement", blend: float = 0.02) -> "RhythmicDMPPlus":
         """Algorithm 1 on the circle: a partial demonstration re-learns only the kernels whose windows it touches.
 
         ``t_seg`` ``(Q,)``: times on the movement's clock (``clock="movement"``: the phase is
         ``2 pi (t - t0) / T``, any period index, so a segment may wrap past the period's end) or on
-        the segment's own clock (``clock="own"``, aligned by :meth:`align`). ``y_seg`` ``(Q, D)``
+        the segment's own clock (``clock="own"``: placed by :meth:`align`, by arc length between
+        the phases nearest its ends). ``y_seg`` ``(Q, D)``
         covers less than one period. The learned steady cycle (:meth:`limit_cycle`) is spliced with
         the segment over its phase range (joined by a quintic smoothstep over ``blend`` of the range
-        at each end, ``0 <= blend <= 0.5``), the periodic eq. (7) targets of the spliced cycle are
+        at each end, ``0 <= blend <= 0.5``; default 2 %, as :func:`dmpplus.update.update`), the periodic eq. (7) targets of the spliced cycle are
         computed with this model's anchor, and the kernels whose windows ``|wrap(phi - c_i)| <=
         theta_i`` meet a changed target (Algorithm 1, lines 2-3) are re-learned (line 4) by eq. (9),
         or by least squares with all other kernels fixed (``fit="global"``). Every other parameter
