@@ -38,7 +38,9 @@ import numpy as np
 from dmpplus import RhythmicDMPPlus, mse
 from dmpplus.trajectories import minimum_jerk_profile
 
-from ._common import ExperimentError, prepare_out_dir, save_figure, write_json, write_npz
+import runio
+
+from ._common import ExperimentError, save_figure, write_json, write_npz
 
 OUTPUTS = ("metrics.json", "paths.npz", "model.json", "model_updated.json", "rhythmic.rrd", "fig_rhythmic.png")
 TWO_PI = 2.0 * np.pi
@@ -65,7 +67,8 @@ class Config:
     runout_s: float = 1.0
     seed: int = 0
     control: str = "computed_torque"
-    plant: str = "default"
+    #: the simulated arm (sim.plant): "ideal" (the model files) or "realistic" (issue 11)
+    plant: str = "ideal"
     frame_rate_hz: float = 25.0
     record: bool = True
 
@@ -191,12 +194,7 @@ class _Phase:
 def _make_robot(cfg: Config):
     from sim import DrawingRobot
 
-    if cfg.plant == "default":
-        return DrawingRobot(control=cfg.control, seed=cfg.seed)
-    try:
-        return DrawingRobot(control=cfg.control, seed=cfg.seed, plant=cfg.plant)
-    except TypeError as exc:
-        raise ExperimentError(f"this sim has no plant={cfg.plant!r} (issue 11 not merged?): {exc}") from None
+    return DrawingRobot(control=cfg.control, seed=cfg.seed, plant=cfg.plant)
 
 
 def run(cfg: Config, progress: bool = True) -> Results:
@@ -370,9 +368,12 @@ def figure(res: Results, metrics: dict, out: Path) -> None:
     save_figure(fig, out / "fig_rhythmic.png")
 
 
-def write_outputs(res: Results, out: Path, t_start: float) -> dict:
-    """Measure everything first (so a bad drawing fails before any file is written), then write."""
-    metrics = metrics_dict(res)
+def write_outputs(res: Results, out: Path, t_start: float, run_id: str | None = None) -> dict:
+    """Measure everything first (so a bad drawing fails before any file is written), then write into ``out``.
+
+    ``out`` is the run's staging folder (:class:`runio.RunFolder`); ``run_id`` goes into the metrics.
+    """
+    metrics = {"run_id": run_id, **metrics_dict(res)}
     figure(res, metrics, out)
     d = res.drawing
     write_npz(out / "paths.npz", demo_t=res.learning.t, demo=res.learning.y, partial_t=res.adaptation.t,
@@ -420,45 +421,51 @@ def summary(metrics: dict) -> str:
     return "\n".join(lines)
 
 
+#: Estimated size of a run's outputs (measured: about 9 MB with the recording, 1 MB without), with room to spare.
+OUTPUT_BYTES = {True: 30e6, False: 5e6}
+
+
 def main(argv=None) -> int:
+    from sim.plant import PLANT_PRESETS
+
     p = argparse.ArgumentParser(prog="python -m experiments.rhythmic", description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="output folder (new or empty, unless --overwrite)")
-    p.add_argument("--overwrite", action="store_true", help="write into a non-empty --out (this run's outputs are replaced)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a non-empty --out's contents with this run's, as a whole, once the run succeeded")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulated person, >= 0 (default 0)")
     p.add_argument("--periods", type=int, nargs=2, metavar=("BEFORE", "AFTER"), default=(Config.n_before, Config.n_after),
                    help="periods drawn before and after the correction (default %(default)s)")
     p.add_argument("--kernels", type=int, default=Config.n_kernels, help="N (default %(default)s)")
     p.add_argument("--control", choices=("servo", "computed_torque"), default=Config.control,
                    help="arm control (default %(default)s)")
-    p.add_argument("--plant", default=Config.plant, help="simulated plant, 'default' or e.g. 'realistic' (issue 11)")
+    p.add_argument("--plant", choices=PLANT_PRESETS, default=Config.plant, help="simulated arm (default %(default)s)")
     p.add_argument("--no-recording", action="store_true", help="skip the Rerun recording")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
+    return runio.cli_main(lambda: _main(args), errors=(ExperimentError,))
+
+
+def _main(args) -> int:
     t0 = time.perf_counter()
+    if args.seed < 0:
+        raise ExperimentError(f"--seed must be >= 0; got {args.seed}")
+    if args.periods[0] < 2 or args.periods[1] < 1:
+        raise ExperimentError(f"--periods needs BEFORE >= 2 and AFTER >= 1; got {list(args.periods)}")
+    if args.kernels < 3:
+        raise ExperimentError(f"--kernels must be >= 3; got {args.kernels}")
+    cfg = Config(seed=args.seed, n_before=args.periods[0], n_after=args.periods[1], n_kernels=args.kernels,
+                 control=args.control, plant=args.plant, record=not args.no_recording)
     res = None
     try:
-        if args.seed < 0:
-            raise ExperimentError(f"--seed must be >= 0; got {args.seed}")
-        if args.periods[0] < 2 or args.periods[1] < 1:
-            raise ExperimentError(f"--periods needs BEFORE >= 2 and AFTER >= 1; got {args.periods}")
-        if args.kernels < 3:
-            raise ExperimentError(f"--kernels must be >= 3; got {args.kernels}")
-        out = prepare_out_dir(args.out, args.overwrite)
-        for name in OUTPUTS:
-            (out / name).unlink(missing_ok=True)
-        cfg = Config(seed=args.seed, n_before=args.periods[0], n_after=args.periods[1], n_kernels=args.kernels,
-                     control=args.control, plant=args.plant, record=not args.no_recording)
-        res = run(cfg, progress=not args.quiet)
-        with _Phase("outputs", res):
-            metrics = write_outputs(res, out, t0)
-    except ExperimentError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        with runio.RunFolder(args.out, overwrite=args.overwrite, expected_bytes=OUTPUT_BYTES[cfg.record]) as folder:
+            res = run(cfg, progress=not args.quiet)
+            with _Phase("outputs", res):
+                metrics = write_outputs(res, folder.dir, t0, run_id=folder.id)
     finally:
         if res is not None and getattr(res, "bar", None) is not None:
             res.bar.close()
     print(summary(metrics))
-    print(f"wrote {out}/" + ", ".join(n for n in OUTPUTS if (out / n).exists()))
+    print(f"wrote {folder.out}/" + ", ".join(n for n in OUTPUTS if (folder.out / n).exists()) + f", run.json (run {folder.id})")
     return 0
 
 
