@@ -534,6 +534,8 @@ def render_markdown(report: dict) -> str:
             )
     if report.get("cartesian"):
         lines += [""] + render_cartesian(report["cartesian"])
+    if report.get("rhythmic"):
+        lines += [""] + render_rhythmic(report["rhythmic"])
     lines += ["", "## Method parameters", ""]
     settings = report.get("our_model_settings", {})
     for m, d in report["methods"].items():
@@ -721,6 +723,85 @@ def render_cartesian(section: dict) -> list[str]:
     return lines + [""]
 
 
+# ---------------------------------------------------------------- rhythmic (issue 13)
+#: One period of each signal, P samples over T seconds, [0, T) (the period closes on itself).
+RHYTHMIC = {"n_samples": 500, "period_s": 10.0, "kernels": [10, 20, 40], "sharpness": [4, 8, 20, 40, 80]}
+RHYTHMIC_QUICK = {"n_samples": 500, "period_s": 10.0, "kernels": [20], "sharpness": [20]}
+
+
+def rhythmic_signals(n_samples: int, period: float, sharpness: list[float]) -> tuple[np.ndarray, dict]:
+    """``t`` ``(P,)`` and signals over one period: the 20 x 10 cm eight (x, y) at constant speed, and
+    ``bump_h<k>``: a von Mises bump ``exp(k (cos(phi) - 1))`` (angular width ``1/sqrt(k)`` rad) on ``0.3 sin(phi)``."""
+    t = np.arange(n_samples) * (period / n_samples)
+    phi = 2 * np.pi * t / period
+    sig = {"eight_xy": np.column_stack([0.1 * np.sin(phi + 1.5 * np.pi), 0.05 * np.sin(2 * phi + 3 * np.pi)])}
+    for k in sharpness:
+        sig[f"bump_h{k:g}"] = np.exp(k * (np.cos(phi) - 1.0)) + 0.3 * np.sin(phi)
+    return t, sig
+
+
+def run_rhythmic(cfg: dict, repeats: int) -> dict:
+    """RhythmicDMPPlus (lwr, global) and RhythmicDMP against pydmps' DMPs_rhythmic at equal N, same period, same grid.
+
+    Errors: ``dmpplus.mse`` over the second period (the steady oscillation; pydmps starts from
+    rest, ours from the demonstration's start state) and over the first.
+    """
+    from dmpplus import RhythmicDMP, RhythmicDMPPlus, mse
+    from experiments.peers import _probe, fit_pydmps_rhythmic, rollout_pydmps_rhythmic
+
+    t, signals = rhythmic_signals(cfg["n_samples"], cfg["period_s"], cfg["sharpness"])
+    T, P = cfg["period_s"], cfg["n_samples"]
+    ok, ver, why = _probe("pydmps.dmp_rhythmic", "pydmps")
+    methods = {
+        "rhythmic_dmpplus_lwr": (lambda n, y: RhythmicDMPPlus(n).fit(t, y, period=T), lambda m: m.rollout(n_periods=2)),
+        "rhythmic_dmpplus_global": (lambda n, y: RhythmicDMPPlus(n, fit="global").fit(t, y, period=T),
+                                    lambda m: m.rollout(n_periods=2)),
+        "rhythmic_dmp_lwr": (lambda n, y: RhythmicDMP(n).fit(t, y, period=T), lambda m: m.rollout(n_periods=2)),
+        "rhythmic_dmp_global": (lambda n, y: RhythmicDMP(n, fit="global").fit(t, y, period=T),
+                                lambda m: m.rollout(n_periods=2)),
+    }
+    if ok:
+        methods["pydmps_rhythmic"] = (lambda n, y: fit_pydmps_rhythmic(t, y, n), lambda m: rollout_pydmps_rhythmic(m, 2))
+    rows = []
+    for name_sig, y in signals.items():
+        kernels = cfg["kernels"] if name_sig in ("eight_xy", "bump_h20") else [20]
+        for n in kernels:
+            for name, (fit, roll) in methods.items():
+                fit_s, model = _timed(lambda: fit(n, y), repeats)
+                roll_s, out = _timed(lambda: roll(model), repeats)
+                rows.append({"signal": name_sig, "method": name, "n_kernels": n,
+                             "mse_first_period": mse(y, out[:P]), "mse_steady_period": mse(y, out[P : 2 * P]),
+                             "fit_median_s": statistics.median(fit_s), "rollout_median_s": statistics.median(roll_s)})
+    return {"config": cfg, "repeats": repeats, "rows": rows, "pydmps_version": ver,
+            "skipped": None if ok else why,
+            "peer_settings": "pydmps DMPs_rhythmic defaults (h = N, anchor = midrange, starts from rest), "
+            "dt = 2 pi / P so one period is P steps, timesteps = P"}
+
+
+def render_rhythmic(section: dict) -> list[str]:
+    cfg = section["config"]
+    rows = section["rows"]
+    lines = [
+        "## Rhythmic (one period, repeated)",
+        "",
+        f"P = {cfg['n_samples']} samples per period of {cfg['period_s']} s. MSE over the second period (steady "
+        "oscillation) and the first; ratio = method's steady MSE / rhythmic DMP+ LWR's at the same N and signal. "
+        f"{section['peer_settings']}. Medians of {section['repeats']} timings (2 periods rolled out).",
+        "",
+        "| signal | N | method | MSE steady | MSE first period | / DMP+ lwr | fit (ms) | rollout (ms) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    ref = {(r["signal"], r["n_kernels"]): r["mse_steady_period"] for r in rows if r["method"] == "rhythmic_dmpplus_lwr"}
+    for r in rows:
+        ratio = r["mse_steady_period"] / ref[(r["signal"], r["n_kernels"])]
+        lines.append(f"| {r['signal']} | {r['n_kernels']} | {r['method']} | {r['mse_steady_period']:.2e} | "
+                     f"{r['mse_first_period']:.2e} | {ratio:.3g} | {1e3 * r['fit_median_s']:.2f} | "
+                     f"{1e3 * r['rollout_median_s']:.2f} |")
+    if section.get("skipped"):
+        lines += ["", f"Skipped: {section['skipped']}"]
+    return lines + [""]
+
+
 def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = False, scale: bool = True,
         progress: bool = True) -> dict:
     from tqdm import tqdm
@@ -764,6 +845,7 @@ def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = Fal
         bar.update(1)
     bar.close()
     cartesian = run_cartesian(CARTESIAN_QUICK if quick else CARTESIAN, min(repeats, 5))  # Cartesian poses (issue 12)
+    rhythmic = run_rhythmic(RHYTHMIC_QUICK if quick else RHYTHMIC, min(repeats, 5))  # rhythmic (issue 13)
 
     env = environment()
     env["loadavg_at_start"] = load_start
@@ -794,6 +876,7 @@ def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = Fal
         "speed_ratios": speed_ratios(results, ours),
         "scale": scale_rows,
         "cartesian": cartesian,
+        "rhythmic": rhythmic,
         "paper_table1_mse_x1e3": {str(k): v for k, v in PAPER_TABLE1_X1E3.items()},
     }
     report = _sanitize(json.loads(json.dumps(report, default=_json_default)))

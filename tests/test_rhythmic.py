@@ -285,3 +285,16 @@ def test_forcing_targets_match_dynamics_module():
     f2, _ = forcing_targets(y, DT, T / (2 * np.pi), m.anchor, m.alpha_z, m.beta_z)
     np.testing.assert_array_equal(f, f2)
     assert phi.min() >= 0 and phi.max() < 2 * np.pi
+
+
+def test_bench_rhythmic_section_measures_the_tenfold_claim():
+    from experiments import bench
+
+    sec = bench.run_rhythmic(bench.RHYTHMIC_QUICK, repeats=1)
+    rows = {(r["signal"], r["method"]): r for r in sec["rows"] if r["n_kernels"] == N}
+    for sig in ("eight_xy", "bump_h20"):
+        plus = rows[(sig, "rhythmic_dmpplus_lwr")]["mse_steady_period"]
+        assert plus <= 0.1 * rows[(sig, "rhythmic_dmp_lwr")]["mse_steady_period"]
+        if sec["skipped"] is None:
+            assert plus <= 0.1 * rows[(sig, "pydmps_rhythmic")]["mse_steady_period"]
+    assert "## Rhythmic" in "\n".join(bench.render_rhythmic(sec))
