@@ -39,7 +39,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from . import _validation as v
-from .dynamics import euler_step, forcing_targets, integrate
+from .dynamics import euler_step, euler_step_limit, forcing_targets, integrate, max_step, sample_nodes
 from .errors import DMPError
 from .io import FORMAT, VERSION, atomic_write_text, register_kind
 from .kernels import CHUNK_ROWS
@@ -304,6 +304,17 @@ class _RhythmicPrimitive:
         """``u = wrap(phi - c_i)``, ``(P, N)``."""
         return wrap_angle(phi[:, None] - self.centers)
 
+    def _check_step(self, dphi: float, per_period: int) -> None:
+        """Refuse a phase step ``dt / tau`` beyond :func:`dmpplus.dynamics.max_step` for these gains."""
+        limit = max_step(self.alpha_z, self.beta_z)
+        if not dphi <= limit:
+            raise DMPError(
+                f"the explicit Euler phase step 2 pi dt / T = {dphi:.4g} rad is beyond what the gains allow "
+                f"(alpha_z = {self.alpha_z:g}, beta_z = {self.beta_z:g}: stable below "
+                f"{euler_step_limit(self.alpha_z, self.beta_z):.4g}, accepted up to {limit:.4g}); use at least "
+                f"{int(np.ceil(TWO_PI / limit))} samples per period (got {per_period}), or smaller alpha_z/beta_z"
+            )
+
     # ------------------------------------------------------------------ learning
     def fit(self, t, y, *, period=None):
         """Learn from one or several periods: ``t`` ``(P,)`` s on a uniform grid, ``y`` ``(P,)`` or ``(P, D)``.
@@ -323,8 +334,7 @@ class _RhythmicPrimitive:
                 f"the demonstration spans {span + dt:.6g} s (with its last step) but the period is {T:.6g} s; "
                 "a rhythmic fit needs at least one whole period"
             )
-        if T < 4.0 * dt:
-            raise DMPError(f"period {T:.6g} s is shorter than 4 samples (dt = {dt:.6g} s); expected a longer period")
+        self._check_step(TWO_PI * dt / T, int(round(T / dt)))
         anchor = 0.5 * (y2.min(axis=0) + y2.max(axis=0))
         tau = T / TWO_PI
         f, z0 = forcing_targets(y2, dt, tau, anchor, self.alpha_z, self.beta_z)
@@ -439,8 +449,15 @@ class _RhythmicPrimitive:
         frequency is filtered as ``1 / T``. ``start`` (default: the
         demonstration's start, scaled by the amplitude), ``start_velocity`` (units/s; default the
         demonstration's, scaled) and ``phase0`` (rad, default 0: the phase of the demonstration's
-        first sample) set the initial state. Constant modulation on a uniform grid runs without a
-        per-sample Python loop. Returns ``(P, D)`` (``(P,)`` if fitted 1-D).
+        first sample) set the initial state.
+
+        The system is integrated on the model's own phase step ``2 pi dt / T`` (the training
+        grid's), where it is linear and time-invariant whatever the modulation (a frequency
+        change only moves the nodes in time), by :func:`dmpplus.dynamics.integrate` with no
+        per-sample loop; the output at ``t`` is the cubic Hermite interpolant of the Euler states
+        (:func:`dmpplus.dynamics.sample_nodes`), so the movement does not depend on the grid it is
+        sampled on, and the training grid gets the Euler states bit for bit.
+        Returns ``(P, D)`` (``(P,)`` if fitted 1-D).
         """
         s = self._require_fitted("rollout")
         if t is not None and n_periods is not None:
@@ -463,19 +480,29 @@ class _RhythmicPrimitive:
         T = 1.0 / smooth_profile(t, 1.0 / T, tc)
         g = smooth_profile(t, g, tc)
         y0, z0 = self._initial_state(s, start, start_velocity, r[0], g[0], T[0])
-        dphi = TWO_PI * np.diff(t) / T[:-1]  # phase step k -> k+1, (P-1,)
-        phi = float(phase0) + np.concatenate([[0.0], np.cumsum(dphi)])
-        f = self._forcing(np.mod(phi, TWO_PI), s) * r[:, None]
-        ab = self.alpha_z * self.beta_z
-        if np.ptp(dphi) <= v.UNIFORM_RTOL * dphi[0]:
-            # LTI: fold a moving anchor into the forcing term, alpha_z beta_z (g_k - g_0)
-            drive = f + ab * (g - g[0])
-            y = integrate(drive, y0, z0, g[0].copy(), float(dphi[0]) if dphi.size else 0.0, self.alpha_z, self.beta_z, n)
+        # phase at the requested times (the period of sample k holds over step k)
+        phi_t = np.concatenate([[0.0], np.cumsum(TWO_PI * np.diff(t) / T[:-1])])
+        # Euler nodes on the model's own phase step; their times, amplitudes and anchors
+        a = TWO_PI * s["dt"] / s["period"]
+        q = phi_t / a
+        q_last = float(q[-1])
+        on_node = abs(q_last - round(q_last)) <= 1e-6 * max(1.0, round(q_last))
+        n_nodes = max((int(round(q_last)) + 1) if on_node else (int(np.floor(q_last)) + 3), 3)
+        v.check_budget(n_nodes * (self._n_kernels_config + 4 * s["weights"].shape[1]) * 8 * 3,
+                       f"rollout over {q_last / TWO_PI * a:.6g} periods ({n_nodes} Euler nodes)",
+                       "a shorter time span or fewer periods")
+        phi_nodes = a * np.arange(n_nodes)
+        if np.all(r == r[0]) and np.all(g == g[0]):
+            r_n, g_n = np.full(n_nodes, r[0]), np.broadcast_to(g[0], (n_nodes, g.shape[1]))
         else:
-            y = np.empty((n, y0.shape[0]))
-            y[0], z = y0, z0
-            for k in range(n - 1):
-                y[k + 1], z = euler_step(y[k], z, f[k], g[k], dphi[k], self.alpha_z, self.beta_z)
+            t_n = np.interp(phi_nodes, phi_t, t)  # held at the ends beyond the requested span
+            r_n = np.interp(t_n, t, r)
+            g_n = np.column_stack([np.interp(t_n, t, g[:, d]) for d in range(g.shape[1])])
+        f = self._forcing(np.mod(float(phase0) + phi_nodes[: n_nodes - 2], TWO_PI), s) * r_n[: n_nodes - 2, None]
+        # a moving anchor is the fixed one plus a forcing term alpha_z beta_z (g_k - g_0)
+        f += (self.alpha_z * self.beta_z) * (g_n[: n_nodes - 2] - g_n[0])
+        nodes = integrate(f, y0, z0, g_n[0].copy(), a, self.alpha_z, self.beta_z, n_nodes)
+        y = sample_nodes(nodes, q)
         return y[:, 0] if s["one_dim"] else y
 
     def stepper(self, *, amplitude: float = 1.0, offset=None, period=None, start=None, start_velocity=None,
@@ -535,6 +562,7 @@ class RhythmicStepper:
         self.amplitude = float(amplitude)
         self.phi = float(phase0)
         self.t = 0.0
+        self._node_step = TWO_PI * self._s["dt"] / self._s["period"]
 
     @property
     def phase(self) -> float:
@@ -556,10 +584,14 @@ class RhythmicStepper:
             self.period = v.positive_float(period, "period")
         if offset is not None:
             self.anchor = v.point(offset, d, "offset")
-        f = self._model._forcing(np.array([self.phase]), self._s)[0] * self.amplitude
         a = TWO_PI * dt / self.period
-        self.y, self.z = euler_step(self.y, self.z, f, self.anchor, a, self._model.alpha_z, self._model.beta_z, c)
-        self.phi += a
+        # steps larger than the model's own phase step are split evenly (Euler stays on its nodes)
+        n_sub = max(1, int(np.ceil(a / self._node_step * (1.0 - 1e-12))))
+        h = a / n_sub
+        for _ in range(n_sub):
+            f = self._model._forcing(np.array([self.phase]), self._s)[0] * self.amplitude
+            self.y, self.z = euler_step(self.y, self.z, f, self.anchor, h, self._model.alpha_z, self._model.beta_z, c)
+            self.phi += h
         self.t += dt
         return self.y.copy()
 

@@ -120,9 +120,26 @@ def test_amplitude_offset_and_period_scale_the_limit_cycle():
     big = m.rollout(n_periods=2, amplitude=2.0, offset=[0.01, -0.02])[p : 2 * p]
     g = m.anchor
     np.testing.assert_allclose(big - np.array([0.01, -0.02]), 2.0 * (base - g), atol=1e-12)
-    # twice the period on a grid twice as long: the same path (Euler in phase steps)
+    # twice the period: the same path in twice the time (Euler on the model's own phase step)
     slow = m.rollout(np.arange(2 * (2 * p) + 1) * DT, period=2 * T)
-    np.testing.assert_allclose(slow[::2][p : 2 * p], base, atol=2e-4)
+    np.testing.assert_allclose(slow[::2][p : 2 * p], base, rtol=0, atol=1e-12)
+
+
+def test_rollout_does_not_depend_on_the_grid_it_is_sampled_on():
+    t, s = one_period()
+    m = RhythmicDMPPlus(N).fit(t, eight(s), period=T)
+    fine = m.rollout(n_periods=3)
+    coarse = m.rollout(np.arange(0.0, 30.0 + 1e-9, 0.5))  # 20 samples per period: Euler on it would diverge
+    np.testing.assert_allclose(coarse, fine[::25], rtol=0, atol=1e-12)
+    odd = m.rollout(np.linspace(0.0, 30.0, 977))  # between nodes: cubic Hermite of the Euler states
+    ref = np.column_stack([np.interp(np.linspace(0.0, 30.0, 977), np.arange(fine.shape[0]) * DT, fine[:, d]) for d in range(2)])
+    assert np.abs(odd - ref).max() < 1e-5
+
+
+def test_fit_refuses_a_step_the_gains_cannot_integrate():
+    t = np.arange(30) * (T / 30)
+    with pytest.raises(DMPError, match="Euler phase step"):
+        RhythmicDMPPlus(N).fit(t, eight(t / T), period=T)
 
 
 def test_modulation_changing_mid_movement_is_smooth():
@@ -145,6 +162,14 @@ def test_modulation_changing_mid_movement_is_smooth():
     # after the change, the oscillation is 1.5x as large
     last = y[-t.shape[0] :]
     assert np.ptp(last[:, 0]) == pytest.approx(1.5 * np.ptp(eight(s)[:, 0]), rel=0.01)
+
+
+def test_stepper_splits_long_steps():
+    t, s = one_period()
+    m = RhythmicDMPPlus(N).fit(t, eight(s), period=T)
+    st = m.stepper()
+    y = [st.step(0.5) for _ in range(40)]  # 25 model steps each
+    np.testing.assert_allclose(y[-1], m.rollout(n_periods=2)[-1], atol=1e-12)
 
 
 def test_stepper_matches_rollout_and_couples():
