@@ -421,7 +421,7 @@ def summary(metrics: dict) -> str:
     return "\n".join(lines)
 
 
-#: Estimated size of a run's outputs (measured: about 9 MB with the recording, 1 MB without), with room to spare.
+#: Estimated size of a run's outputs (measured: 12 MB with the 10.5 MB recording, 1.4 MB without), with room to spare.
 OUTPUT_BYTES = {True: 30e6, False: 5e6}
 
 
