@@ -15,7 +15,8 @@ from . import _validation as v
 from .dynamics import euler_step, euler_step_limit, forcing_targets, hermite, integrate, phase, sample_nodes
 from .dynamics import max_step as accepted_step
 from .errors import DMPError
-from .kernels import CHUNK_ROWS, gaussian_basis, place_kernels, truncated_basis, truncation_radius
+from .generalization import SCALINGS, learned_velocity_drive, playback, subtract_final_velocity
+from .kernels import chunk_rows, gaussian_basis, place_kernels, truncated_basis, truncation_radius
 from .regression import global_least_squares, lwr_with_bias, lwr_without_bias
 
 FIT_MODES = ("lwr", "global")
@@ -29,6 +30,8 @@ class _MovementPrimitive:
     #: Default width constant S of eq. (11), chosen by measurement (see README, "Choice of S").
     default_width: ClassVar[float] = 1.0
     _has_bias: ClassVar[bool] = False
+    #: Constructor options a subclass adds (named in the message for an unknown option).
+    _own_options: ClassVar[tuple[str, ...]] = ()
 
     def __init__(
         self,
@@ -40,8 +43,28 @@ class _MovementPrimitive:
         alpha_z: float = 25.0,
         beta_z: float | None = None,
         alpha_x: float | None = None,
+        scaling: str = "none",
+        final_velocity: bool = False,
+        **unknown,
     ) -> None:
+        if unknown:
+            accepted = ["n_kernels", "width", "fit", "ridge", "alpha_z", "beta_z", "alpha_x", "scaling", "final_velocity", *self._own_options]
+            raise DMPError(
+                f"{type(self).__name__}() got unknown option(s) {', '.join(sorted(unknown))}; it accepts {', '.join(accepted)}"
+            )
         self._n_kernels_config = v.kernel_count(n_kernels)
+        if self._n_kernels_config > v.MAX_KERNELS:
+            raise DMPError(
+                f"n_kernels = {self._n_kernels_config} is more than any fit can support within the "
+                f"{v.TIME_BUDGET:.0f} s budget (a fit needs at least N + 2 samples and costs about "
+                f"{v.SECONDS_PER_BASIS_ENTRY:g} s per sample and kernel); use n_kernels <= {v.MAX_KERNELS}"
+            )
+        if scaling not in SCALINGS:
+            raise DMPError(f"scaling must be one of {SCALINGS} (see dmpplus.generalization); got {scaling!r}")
+        if not isinstance(final_velocity, bool):
+            raise DMPError(f"final_velocity must be True or False; got {final_velocity!r}")
+        self.scaling = scaling  # goal generalisation (dmpplus.generalization)
+        self.final_velocity = final_velocity  # learn the demonstration's final velocity (Kober et al. 2010)
         self.width = v.positive_float(self.default_width if width is None else width, "width (S of eq. 11)")
         if fit not in FIT_MODES:
             raise DMPError(f"fit must be one of {FIT_MODES}; got {fit!r}")
@@ -50,10 +73,25 @@ class _MovementPrimitive:
         self.alpha_z = v.positive_float(alpha_z, "alpha_z")
         self.beta_z = v.positive_float(self.alpha_z / 4.0 if beta_z is None else beta_z, "beta_z")
         self.alpha_x = v.positive_float(self.alpha_z / 3.0 if alpha_x is None else alpha_x, "alpha_x")
+        if not np.isfinite(self.alpha_z * self.beta_z):
+            raise DMPError(f"alpha_z * beta_z = {self.alpha_z:g} * {self.beta_z:g} overflows; use smaller gains")
+        self._check_kernel_placement()
         self._state: dict[str, Any] | None = None
         self._reproduction: np.ndarray | None = None  # cached rollout on the training grid, (P, D)
         self._node_drive_cache: np.ndarray | None = None  # the drive of eq. (1) at the training nodes
         self._online: dict[str, Any] | None = None  # partial_fit's running moments
+
+    def _check_kernel_placement(self) -> None:
+        """Refuse gains whose kernels of eq. (11) cannot be represented (centres or widths under/overflow)."""
+        with np.errstate(all="ignore"):
+            c, h = place_kernels(self._n_kernels_config, self.alpha_x, self.width)
+        ok = np.all(c > 1e-300) and np.all(np.diff(c) < 0) and np.all(np.isfinite(h)) and np.all(h < 1e300)
+        if not ok:
+            raise DMPError(
+                f"alpha_x = {self.alpha_x:g} with {self._n_kernels_config} kernels places kernel centres "
+                f"down to exp(-alpha_x) = {np.exp(-self.alpha_x):.3g}, where eq. (11)'s widths "
+                f"S / (c_(i+1) - c_i)^2 overflow; use a smaller alpha_x (the default is alpha_z / 3)"
+            )
 
     # ------------------------------------------------------------------ parameters
     @property
@@ -119,6 +157,9 @@ class _MovementPrimitive:
             "alpha_z": self.alpha_z,
             "beta_z": self.beta_z,
             "alpha_x": self.alpha_x,
+            # issue 12 options, written only when not at their defaults (default files stay as they were)
+            **({"scaling": self.scaling} if self.scaling != "none" else {}),
+            **({"final_velocity": True} if self.final_velocity else {}),
         }
 
     def get_params(self) -> dict[str, Any]:
@@ -140,6 +181,7 @@ class _MovementPrimitive:
             return np.zeros(0, dtype=np.int64)
         return np.asarray(self._state["updated_kernels"], dtype=np.int64).copy()
 
+    @v.keyword_checked
     def partial_fit(self, t_chunk, y_chunk, *, duration=None, goal=None, forgetting: float = 1.0):
         """Online learning from a demonstration that arrives in chunks (recursive least squares).
 
@@ -147,6 +189,8 @@ class _MovementPrimitive:
         """
         from .online import partial_fit
 
+        if self.final_velocity:
+            raise DMPError("partial_fit does not learn a final velocity; use fit() with final_velocity=True")
         return partial_fit(self, t_chunk, y_chunk, duration=duration, goal=goal, forgetting=forgetting)
 
     @property
@@ -166,6 +210,8 @@ class _MovementPrimitive:
         offset = s.get("spring_offset")
         if offset is not None:
             f += (self.alpha_z * self.beta_z) * (x >= self.phase_end * (1.0 - 1e-9))[:, None] * offset
+        if s.get("goal_velocity") is not None:  # a learned final velocity: the moving goal's drive
+            f += learned_velocity_drive(x, s, self.alpha_x, self.alpha_z, self.beta_z)
         return f
 
     # ------------------------------------------------------------------ kernels (overridden)
@@ -183,6 +229,7 @@ class _MovementPrimitive:
         raise NotImplementedError
 
     # ------------------------------------------------------------------ learning
+    @v.keyword_checked
     def fit(self, t, y):
         """Learn from a demonstration: ``t`` ``(P,)`` seconds on a uniform grid, ``y`` ``(P,)`` or ``(P, D)``.
 
@@ -193,11 +240,20 @@ class _MovementPrimitive:
         dt = v.require_uniform(t)
         duration = float(t[-1] - t[0])
         self._check_step(dt / duration, t.shape[0], "fit")
+        self._check_size(t.shape[0], y2.shape[1])
         goal = y2[-1].copy()
         f, z0 = forcing_targets(y2, dt, duration, goal, self.alpha_z, self.beta_z)
+        goal_velocity = None
+        if self.final_velocity:  # Kober et al. (2010): learn net of the moving goal (dmpplus.generalization)
+            f, goal_velocity = subtract_final_velocity(f, y2, dt, duration, self.alpha_z, self.beta_z)
         x = phase(np.arange(f.shape[0]) * dt, duration, self.alpha_x)
         centers, widths = place_kernels(self._n_kernels_config, self.alpha_x, self.width)
         weights, biases = self._regress(x, f, centers, widths)
+        if not (np.all(np.isfinite(weights)) and (biases is None or np.all(np.isfinite(biases)))):
+            raise DMPError(
+                "the fit produced non-finite parameters (an ill-conditioned problem: the targets of eq. (7) "
+                f"reach {np.abs(f).max():.3g}); use fewer kernels, smaller gains or a smoother demonstration"
+            )
         self._state = {
             "centers": centers,
             "widths": widths,
@@ -212,6 +268,8 @@ class _MovementPrimitive:
             "n_samples": int(t.shape[0]),
             "one_dim": bool(was_1d),
         }
+        if goal_velocity is not None:
+            self._state["goal_velocity"] = goal_velocity
         self._online = None  # a batch fit ends any online (partial_fit) learning
         self._after_fit()
         return self
@@ -266,12 +324,35 @@ class _MovementPrimitive:
                 f"use at least {need} samples over the movement (got {n_samples}), or smaller alpha_z/beta_z"
             )
 
-    def _nodes(self, s, n_nodes: int, y0, z0, g, n_sub: int = 1) -> np.ndarray:
-        """Euler states ``y`` at nodes ``0..n_nodes-1`` ``(n_nodes, D)`` for the given endpoints."""
-        default = y0 is s["start"] and z0 is s["z0"] and g is s["goal"]
+    def _check_size(self, n_samples: int, n_dims: int) -> None:
+        """Refuse a fit the data cannot support, or whose memory or time would exceed the budget."""
+        n = self._n_kernels_config
+        if n > n_samples - 2:
+            raise DMPError(
+                f"n_kernels = {n} is more than the demonstration can support: {n_samples} samples give "
+                f"{n_samples - 2} forcing targets (eq. 7), fewer than one per kernel; use n_kernels <= "
+                f"{max(2, n_samples - 2)} or a longer/denser demonstration"
+            )
+        n_params = None if self.fit_mode == "lwr" else (2 * n if self._has_bias else n)
+        n_bytes, seconds = v.fit_cost(n_samples, n, n_dims, n_params)
+        v.check_budget(
+            n_bytes,
+            f"fit={self.fit_mode!r} with {n} kernels on {n_samples} samples",
+            "fewer kernels" + (", or fit='lwr' (no Gram matrix)" if n_params else "") + ", or fewer samples",
+            seconds,
+        )
+
+    def _nodes(self, s, n_nodes: int, y0, z0, g, n_sub: int = 1, play=None) -> np.ndarray:
+        """Euler states ``y`` at nodes ``0..n_nodes-1`` ``(n_nodes, D)`` for the given endpoints.
+
+        ``play`` (:class:`dmpplus.generalization.Playback`) scales the drive and adds a goal velocity.
+        """
+        default = y0 is s["start"] and z0 is s["z0"] and g is s["goal"] and play is None
         if default and n_sub == 1 and n_nodes <= s["n_samples"]:
             return self._training_reproduction()[:n_nodes]
         f = self._node_drive(s, max(n_nodes - 2, 0), n_sub)
+        if play is not None:
+            f = play.apply(f, np.arange(f.shape[0]) * self._node_step(s, n_sub))
         return integrate(f, y0, z0, g, self._node_step(s, n_sub), self.alpha_z, self.beta_z, n_nodes)
 
     def _training_reproduction(self) -> np.ndarray:
@@ -284,18 +365,23 @@ class _MovementPrimitive:
             s = self._state
             self._check_step(self._node_step(s), s["n_samples"], "rollout")
             f = self._node_drive(s, s["n_samples"])
-            self._reproduction = integrate(
+            y = integrate(
                 f, s["start"], s["z0"], s["goal"], s["dt"] / s["duration"], self.alpha_z, self.beta_z, s["n_samples"]
             )
-            self._reproduction.setflags(write=False)
+            if not np.all(np.isfinite(y)):
+                raise DMPError("the reproduction overflowed: the learned parameters are not usable (refit the model)")
+            y.setflags(write=False)
+            self._reproduction = y
         return self._reproduction
 
     # ------------------------------------------------------------------ evaluation
+    @v.keyword_checked
     def phase(self, t) -> np.ndarray:
         """Phase ``x`` of eq. (2) at times ``t`` (seconds since the start of the movement)."""
         s = self._require_fitted("phase")
         return phase(v.finite_array(t, "t"), s["duration"], self.alpha_x)
 
+    @v.keyword_checked
     def forcing_term(self, x) -> np.ndarray:
         """The learned forcing term at phase values ``x`` ``(P,)``: ``(P, D)`` (``(P,)`` if fitted 1-D)."""
         s = self._require_fitted("forcing_term")
@@ -307,11 +393,13 @@ class _MovementPrimitive:
 
     def _forcing(self, x: np.ndarray, s: dict[str, Any]) -> np.ndarray:
         out = np.empty((x.shape[0], s["weights"].shape[1]))
-        for a in range(0, x.shape[0], CHUNK_ROWS):
-            b = min(x.shape[0], a + CHUNK_ROWS)
+        rows = chunk_rows(2 * s["centers"].shape[0])
+        for a in range(0, x.shape[0], rows):
+            b = min(x.shape[0], a + rows)
             out[a:b] = self._forcing_chunk(x[a:b], s)
         return out
 
+    @v.keyword_checked
     def forcing_targets(self, t, y) -> tuple[np.ndarray, np.ndarray]:
         """Phase and targets of eq. (7) for a demonstration, as learned by :meth:`fit`.
 
@@ -342,8 +430,10 @@ class _MovementPrimitive:
         n = int(np.ceil(h / max_step * (1.0 - 1e-12)))
         return max(1, n)
 
+    @v.keyword_checked
     def rollout(
-        self, t=None, *, start=None, goal=None, duration=None, start_velocity=None, max_step=None
+        self, t=None, *, start=None, goal=None, duration=None, start_velocity=None, max_step=None,
+        goal_velocity=None, coupling=None,
     ) -> np.ndarray:
         """Reproduce the movement at times ``t``: explicit Euler of eq. (1) on the model's own step.
 
@@ -365,13 +455,24 @@ class _MovementPrimitive:
         times; tested). This is movement_primitives' ``int_dt`` idea, with the default step the
         one the forcing term was learned for (eq. (7) inverts Euler on it), so the default
         reproduction is the demonstration's Euler-consistent one rather than a finer Euler
-        solution that departs from it (by 0.4 mm on the 10 s figure eight at dt / 4). A finer
+        solution that departs from it (measured: by 1.5 mm on the 10 s, 0.2 m figure eight, N = 20, at dt / 4). A finer
         ``max_step`` integrates eq. (1) more closely instead. Returns ``(P, D)``, or ``(P,)`` if
         fitted on a 1-D demonstration.
+
+        ``goal_velocity`` (units/s) ends the movement at that velocity (Kober et al. 2010; default:
+        the learned one, 0 unless ``final_velocity=True``); the ``scaling`` option maps the shape
+        to a new start/goal (:mod:`dmpplus.generalization`). ``coupling``: one or more
+        :mod:`dmpplus.coupling` terms, integrated in closed loop on the same nodes
+        (:func:`dmpplus.coupling.closed_loop_rollout`).
         """
         s = self._require_fitted("rollout")
+        if coupling is not None:
+            from .coupling import closed_loop_rollout
+
+            return closed_loop_rollout(self, coupling, t, start=start, goal=goal, duration=duration,
+                                       start_velocity=start_velocity, max_step=max_step, goal_velocity=goal_velocity)
         if (t is None and duration is None and start is None and goal is None and start_velocity is None
-                and max_step is None):
+                and max_step is None and goal_velocity is None):
             y = self._training_reproduction().copy()
             return y[:, 0] if s["one_dim"] else y
         if t is None:
@@ -381,6 +482,7 @@ class _MovementPrimitive:
         t = v.time_vector(t, min_samples=1 if duration is not None else 2)
         tau = float(t[-1] - t[0]) if duration is None else v.positive_float(duration, "duration")
         y0, g, z0 = self._endpoints(s, start, goal, start_velocity, tau)
+        play, z0 = playback(self, s, y0, g, z0, start_velocity is not None, goal_velocity, tau)
         n_sub = self._substeps(s, tau, max_step)
         h = self._node_step(s, n_sub) * tau  # node spacing in playback seconds
         q = (t - t[0]) / h
@@ -394,19 +496,42 @@ class _MovementPrimitive:
             "a shorter time span, a longer duration or a larger max_step",
         )
         self._check_step(self._node_step(s), s["n_samples"], "rollout")
-        nodes = self._nodes(s, n_nodes, y0, z0, g, n_sub)
+        nodes = self._nodes(s, n_nodes, y0, z0, g, n_sub, play)
         y = sample_nodes(nodes, q)
+        if not np.all(np.isfinite(y)):
+            raise DMPError(
+                "the reproduction overflowed (start, goal or start_velocity too far from the demonstration's "
+                f"scale: |y| exceeds {np.abs(nodes[np.isfinite(nodes)]).max(initial=0.0):.3g}); use values of the demonstration's scale"
+            )
         return y[:, 0] if s["one_dim"] else y
 
-    def stepper(self, *, start=None, goal=None, duration=None, start_velocity=None, max_step=None) -> "DMPStepper":
+    @v.keyword_checked
+    def stepper(self, *, start=None, goal=None, duration=None, start_velocity=None, max_step=None,
+                goal_velocity=None) -> "DMPStepper":
         """A closed-loop integrator on the model's own step, with a coupling term (see :class:`DMPStepper`)."""
         s = self._require_fitted("stepper")
         tau = s["duration"] if duration is None else v.positive_float(duration, "duration")
         y0, g, z0 = self._endpoints(s, start, goal, start_velocity, tau)
+        play, z0 = playback(self, s, y0, g, z0, start_velocity is not None, goal_velocity, tau)
         self._check_step(self._node_step(s), s["n_samples"], "stepper")
-        return DMPStepper(self, y0, z0, g, tau, self._substeps(s, tau, max_step))
+        return DMPStepper(self, y0, z0, g, tau, self._substeps(s, tau, max_step), play)
+
+    # ------------------------------------------------------------------ parameter vector, via-points
+    @property
+    def parameters(self) -> np.ndarray:
+        """Learned weights (and DMP+ biases) as one flat vector; see :mod:`dmpplus.parameters`."""
+        from .parameters import parameter_vector
+
+        return parameter_vector(self)
+
+    def with_parameters(self, vec):
+        """A copy with the flat parameter vector replaced (as :attr:`parameters` lays it out)."""
+        from .parameters import with_parameters
+
+        return with_parameters(self, vec)
 
     # ------------------------------------------------------------------ persistence
+    @v.keyword_checked
     def save(self, path) -> None:
         """Write the model to ``path`` as versioned JSON (atomic; a round trip is bit-identical)."""
         from .io import save_model
@@ -414,6 +539,7 @@ class _MovementPrimitive:
         save_model(self, path)
 
     @classmethod
+    @v.keyword_checked
     def load(cls, path):
         """Read a model written by :meth:`save`; refuses files of another kind."""
         from .io import load_model
@@ -438,8 +564,9 @@ class DMPStepper:
     #: At most this many model steps per call (a per-step Python loop; refuse rather than hang).
     max_steps_per_call: ClassVar[int] = 2_000_000
 
-    def __init__(self, model: _MovementPrimitive, y0, z0, goal, duration: float, n_sub: int = 1) -> None:
+    def __init__(self, model: _MovementPrimitive, y0, z0, goal, duration: float, n_sub: int = 1, play=None) -> None:
         self._model = model
+        self._play = play  # scaling / goal velocity of this playback (dmpplus.generalization)
         self._s = model._state
         self.goal = np.array(goal, dtype=float)
         self.duration = float(duration)
@@ -451,6 +578,7 @@ class DMPStepper:
         self._zk = np.array(z0, dtype=float)
         self._z_prev: np.ndarray | None = None  # z at node k - 1 (for the tangent at node k)
         self._ck = np.zeros_like(self._yk)  # coupling held for the Euler step from node k
+        self._cv = np.zeros_like(self._yk)  # velocity-level coupling (units/s), held likewise
         self._q = 0.0  # current time in node units (k <= q < k + 1)
         self.y = self._yk.copy()
 
@@ -480,20 +608,40 @@ class DMPStepper:
         """The drive at nodes ``k0..k1-1``, ``(k1 - k0, D)``."""
         m, s = self._model, self._s
         if self._n_sub == 1 and k1 <= s["n_samples"]:
-            return m._node_drive(s, k1)[k0:k1]
-        x = phase(np.arange(k0, k1) * (s["dt"] / self._n_sub), s["duration"], m.alpha_x)
-        return m._drive(x, s)
+            f = m._node_drive(s, k1)[k0:k1]
+        else:
+            x = phase(np.arange(k0, k1) * (s["dt"] / self._n_sub), s["duration"], m.alpha_x)
+            f = m._drive(x, s)
+        return f if self._play is None else self._play.apply(f, np.arange(k0, k1) * self._a)
 
     def _advance(self, coupling: np.ndarray, f: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The Euler step from node k (not committed)."""
         m = self._model
         if f is None:
             f = self._drives(self._k, self._k + 1)[0]
-        return euler_step(self._yk, self._zk, f, self.goal, self._a, m.alpha_z, m.beta_z, coupling)
+        y1, z1 = euler_step(self._yk, self._zk, f, self.goal, self._a, m.alpha_z, m.beta_z, coupling)
+        if np.any(self._cv):
+            y1 = y1 + self._h * self._cv  # a velocity-level coupling term (dmpplus.coupling)
+        return y1, z1
 
+    @v.keyword_checked
     def step(self, dt: float, coupling=None) -> np.ndarray:
+        """Advance by ``dt`` s; ``coupling``: ``(D,)`` added to ``tau dz/dt``, or :mod:`dmpplus.coupling` term(s).
+
+        Terms are evaluated at the current position and velocity; acceleration-level terms (units/s^2)
+        enter as ``tau^2 c``, velocity-level ones (units/s) move the position by ``h c`` per model step.
+        """
         dt = v.positive_float(dt, "dt")
-        c = np.zeros_like(self._yk) if coupling is None else v.point(coupling, self._yk.shape[0], "coupling")
+        cv = np.zeros_like(self._yk)
+        if coupling is None:
+            c = np.zeros_like(self._yk)
+        elif callable(coupling) or (isinstance(coupling, (list, tuple)) and coupling and callable(coupling[0])):
+            from .coupling import _as_terms, evaluate
+
+            acc, cv = evaluate(_as_terms(coupling, self._yk.shape[0]), self.y.copy(), self.velocity)
+            c = (self.duration * self.duration) * acc
+        else:
+            c = v.point(coupling, self._yk.shape[0], "coupling")
         q_end = self._q + dt / self._h
         r = round(q_end)
         if abs(q_end - r) <= 1e-6 * max(1.0, r):
@@ -505,13 +653,13 @@ class DMPStepper:
                 f"{self.max_steps_per_call} per call. Use smaller dt, or rollout() for long open-loop spans"
             )
         if self._q == self._k:  # on a node: this call's coupling drives the step from it
-            self._ck = c
+            self._ck, self._cv = c, cv
         drives = self._drives(self._k, self._k + n_steps) if n_steps > 0 else None
         for j in range(n_steps):
             y1, z1 = self._advance(self._ck, drives[j])
             self._z_prev, self._yk, self._zk = self._zk, y1, z1
             self._k += 1
-            self._ck = c  # the coupling in effect when this node's time is passed
+            self._ck, self._cv = c, cv  # the coupling in effect when this node's time is passed
         self._q = q_end
         s = q_end - self._k
         if s == 0.0:
@@ -574,6 +722,7 @@ class DMPPlus(_MovementPrimitive):
     kind = "DMPPlus"
     default_width = 4.0
     _has_bias = True
+    _own_options = ("truncation", "epsilon")
 
     def __init__(self, n_kernels: int = 10, *, truncation: float = 3.0, epsilon: float = 1e-8, **kwargs) -> None:
         super().__init__(n_kernels, **kwargs)
@@ -590,6 +739,7 @@ class DMPPlus(_MovementPrimitive):
         """Learned local biases ``b_i``, ``(N, D)``."""
         return self._require_fitted("biases")["biases"].copy()
 
+    @v.keyword_checked
     def update(self, t_seg, y_seg, **options) -> "DMPPlus":
         """Algorithm 1: correct the movement by a partial demonstration, re-learning only the kernels it touches.
 
@@ -599,8 +749,20 @@ class DMPPlus(_MovementPrimitive):
         """
         from .update import update
 
+        if self.final_velocity and options.get("method", "position") != "position":
+            raise DMPError("a model with a learned final velocity supports update(method='position') only")
         return update(self, t_seg, y_seg, **options)
 
+    def via_point(self, t_s, y_s, **options) -> "DMPPlus":
+        """A new model passing through ``y_s`` at ``t_s`` (one or several), changing only the kernels active there.
+
+        See :func:`dmpplus.viapoint.via_point`; the changed kernels are in :attr:`updated_kernels`.
+        """
+        from .viapoint import via_point
+
+        return via_point(self, t_s, y_s, **options)
+
+    @v.keyword_checked
     def align(self, t_seg, y_seg, *, align_tol=None) -> np.ndarray:
         """Times on the movement's clock for a segment recorded on its own clock (as ``update(clock="own")``)."""
         from .update import align_to_movement

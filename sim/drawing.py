@@ -16,7 +16,6 @@ import time
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -24,16 +23,16 @@ import pinocchio as pin
 from scipy.interpolate import CubicSpline
 
 from ._io import write_json_atomic, write_npz_atomic
-from .control import servo_ctrl
+from .control import _interp_rows, friction_torques, pen_contact_torques, pen_force, servo_ctrl
 from .errors import PathError, SimError, TorqueLimitError, UnstableSimulationError
 from .kinematics import N_JOINTS
 from .metrics import distance_to_polyline, rms
+from .plant import encoder_reading
+from .rig import Rig
 from .trajectory import check_in_area, plan_pen_path, validate_path
 
-if TYPE_CHECKING:
-    from .robot import DrawingRobot
 
-__all__ = ["DrawingResult", "draw", "StepLog", "simulate_joint_trajectory", "check_step_state"]
+__all__ = ["DrawingResult", "draw", "StepLog", "simulate_joint_trajectory", "check_step_state", "rollout_chunked"]
 
 #: a joint velocity above this multiple of the iiwa's speed limit means the simulation ran away
 RUNAWAY_SPEED_FACTOR = 5.0
@@ -41,6 +40,8 @@ RUNAWAY_SPEED_FACTOR = 5.0
 CONTACT_FRACTION_OK = 0.99
 #: how often (steps) the state is checked for NaN and runaway velocities
 CHECK_EVERY = 25
+#: time constant (s) of the first-order filter on the differentiated encoder angles (computed torque)
+VELOCITY_FILTER_S = 0.001
 
 
 @dataclass
@@ -58,7 +59,7 @@ class StepLog:
     wall_s: float
 
 
-def check_step_state(robot: "DrawingRobot", k: int, t: float) -> None:
+def check_step_state(robot: "Rig", k: int, t: float) -> None:
     """Raise ``UnstableSimulationError`` if the live state (after step ``k``, time ``t``) is NaN or runs away."""
     d = robot.data
     qv = d.qvel[:N_JOINTS]
@@ -80,7 +81,7 @@ def check_step_state(robot: "DrawingRobot", k: int, t: float) -> None:
 
 
 def simulate_joint_trajectory(
-    robot: "DrawingRobot",
+    robot: "Rig",
     t0: float,
     q_d: np.ndarray,
     qd_d: np.ndarray,
@@ -108,18 +109,44 @@ def simulate_joint_trajectory(
     return _simulate_stepwise(robot, t0, q_d, qd_d, qdd_d)
 
 
-def _simulate_servo_rollout(robot: "DrawingRobot", t0: float, ctrl: np.ndarray) -> StepLog:
+def rollout_chunked(
+    m: mujoco.MjModel, d: mujoco.MjData, state0: np.ndarray, ctrl: np.ndarray, chunk_steps: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """``mujoco.rollout`` of the open-loop controls ``ctrl`` (K, nu) from ``state0`` (full physics), in chunks.
+
+    Python handles signals only between C calls: chunks of ``chunk_steps`` steps (a few tens
+    of milliseconds of wall time each) let a Ctrl-C (``KeyboardInterrupt``) act within one
+    chunk. Each chunk starts from the previous one's last state and solver warm start, so the
+    result is bit-identical to one call. Returns the states (K, nstate) and sensors (K, nsensor).
+    """
     from mujoco import rollout
 
+    if not (isinstance(chunk_steps, (int, np.integer)) and chunk_steps >= 1):
+        raise SimError(f"chunk_steps must be a positive integer; got {chunk_steps!r}")
+    K = len(ctrl)
+    spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    state = np.empty((K, mujoco.mj_stateSize(m, spec)))
+    sens = np.empty((K, m.nsensordata))
+    current = np.asarray(state0, dtype=float)
+    warm = d.qacc_warmstart.copy()
+    for a in range(0, K, chunk_steps):
+        b = min(a + chunk_steps, K)
+        st, se = rollout.rollout(m, d, current[None], ctrl[None, a:b], initial_warmstart=warm[None])
+        state[a:b], sens[a:b] = st[0], se[0]
+        current = st[0, -1]
+        warm = d.qacc_warmstart.copy()
+    return state, sens
+
+
+def _simulate_servo_rollout(robot: "Rig", t0: float, ctrl: np.ndarray) -> StepLog:
     m, d = robot.model, robot.data
     K = len(ctrl)
     spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
     state0 = np.empty(mujoco.mj_stateSize(m, spec))
     mujoco.mj_getState(m, d, state0, spec)
     wall0 = time.perf_counter()
-    state, sens = rollout.rollout(m, d, state0[None], ctrl[None])
+    state, sens = rollout_chunked(m, d, state0, ctrl, robot.rollout_chunk_steps)
     wall = time.perf_counter() - wall0
-    state, sens = state[0], sens[0]
     sim_t = t0 + np.arange(K) * robot.dt
     a = robot.sensor_adr
     sim_q = sens[:, a["q"]]
@@ -150,7 +177,7 @@ def _simulate_servo_rollout(robot: "DrawingRobot", t0: float, ctrl: np.ndarray) 
     )
 
 
-def _check_log(robot: "DrawingRobot", sim_t: np.ndarray, sim_q: np.ndarray, sim_qd: np.ndarray) -> None:
+def _check_log(robot: "Rig", sim_t: np.ndarray, sim_q: np.ndarray, sim_qd: np.ndarray) -> None:
     """Raise ``UnstableSimulationError`` at the first logged step with NaN, a runaway speed or a reset."""
     lim = RUNAWAY_SPEED_FACTOR * robot.kin.velocity_limit
     bad_nan = ~(np.all(np.isfinite(sim_q), axis=1) & np.all(np.isfinite(sim_qd), axis=1))
@@ -176,7 +203,7 @@ def _check_log(robot: "DrawingRobot", sim_t: np.ndarray, sim_q: np.ndarray, sim_
 
 
 def _simulate_stepwise(
-    robot: "DrawingRobot", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray
+    robot: "Rig", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray
 ) -> StepLog:
     m, d = robot.model, robot.data
     K = len(q_d)
@@ -193,11 +220,33 @@ def _simulate_stepwise(
     dt = robot.dt
     ctrl = d.ctrl
     servo = robot._mode == "servo"
+    measured = False
     if servo:
         ctrl_path = servo_ctrl(robot, q_d, qd_d, qdd_d)
     else:
         kp, kd = robot.ct_omega**2, 2.0 * robot.ct_omega
         model_p, data_p = robot.kin.model, robot.kin.data
+        plant, cm = robot.plant, robot.controller_model
+        # on a non-ideal plant the loop closes through the encoders (quantised, noisy), the
+        # velocity is their filtered difference (FRI reports positions only), and the reference
+        # is read ahead by the delay the controller assumes
+        measured = not plant.is_ideal
+        if measured:
+            lead = int(round(cm.loop_delay_s / dt))
+            ref = np.minimum(np.arange(K) + lead, K - 1)
+            q_r, qd_r, qdd_r = q_d[ref], qd_d[ref], qdd_d[ref]
+            tau_ff = friction_torques(cm, qd_r, qdd_r)
+            if robot.servo_feedforward == "contact":
+                stride = max(1, int(round(0.01 / dt)))
+                idx = np.unique(np.r_[np.arange(0, K, stride), K - 1])
+                tau_ff += _interp_rows(idx, pen_contact_torques(robot, q_r[idx], qd_r[idx], pen_force(robot)), K)
+            alpha = dt / (VELOCITY_FILTER_S + dt)
+            v_lag = int(round((VELOCITY_FILTER_S + 0.5 * dt) / dt))
+            noise = (robot.encoder_rng.normal(0.0, plant.encoder_noise_rad, (K, N_JOINTS))
+                     if plant.encoder_noise_rad > 0 else np.zeros((K, N_JOINTS)))
+            quantum = plant.encoder_resolution_rad
+            q_prev = encoder_reading(d.qpos[:N_JOINTS], plant, None)
+            v_f = np.zeros(N_JOINTS)
     qpos, qvel = d.qpos, d.qvel
     act_force, gravcomp = d.actuator_force, d.qfrc_gravcomp
     wall0 = time.perf_counter()
@@ -206,12 +255,25 @@ def _simulate_stepwise(
         sim_slide[k] = qpos[slide]
         if servo:
             ctrl[:N_JOINTS] = ctrl_path[k]
+        elif measured:
+            q_m = qpos[:N_JOINTS] + noise[k]  # the encoders: noisy, quantised (sim.plant.encoder_reading)
+            if quantum > 0:
+                q_m = np.round(q_m / quantum) * quantum
+            v_f += alpha * ((q_m - q_prev) / dt - v_f)
+            q_prev = q_m
+            # feedback against the reference at the measurement's time (the filtered velocity lags by
+            # its time constant plus half a step), feed-forward of the reference when the torque lands
+            a_ref = qdd_r[k] + kp * (q_d[k] - q_m) + kd * (qd_d[max(k - v_lag, 0)] - v_f)
+            ctrl[:N_JOINTS] = pin.rnea(model_p, data_p, q_m, v_f, a_ref) + tau_ff[k]
         else:
             q, v = qpos[:N_JOINTS], qvel[:N_JOINTS]
             a_ref = qdd_d[k] + kp * (q_d[k] - q) + kd * (qd_d[k] - v)
             ctrl[:N_JOINTS] = pin.rnea(model_p, data_p, q, v, a_ref)
         mujoco.mj_step(m, d)  # forward at t_k (forces, contacts), then integrate to t_k+1
-        sim_tau[k] = act_force[:N_JOINTS] + gravcomp[:N_JOINTS] if servo else ctrl[:N_JOINTS]
+        if servo:
+            sim_tau[k] = act_force[:N_JOINTS] + gravcomp[:N_JOINTS]
+        else:
+            sim_tau[k] = act_force[:N_JOINTS] if measured else ctrl[:N_JOINTS]
         if d.ncon:
             con = d.contact
             for i in range(d.ncon):
@@ -271,6 +333,8 @@ class DrawingResult:
     rate_hz: float
     torque_limit_exceeded: bool = False
     notes: list[str] = field(default_factory=list)
+    plant: dict = field(default_factory=dict)  # the simulated plant, ``sim.plant.Plant.to_dict()``
+    controller_model: dict = field(default_factory=dict)  # the controller's beliefs (``ControllerModel.to_dict()``)
 
     def metrics(self) -> dict[str, float | str | bool | list[str]]:
         """The scalar summary written to ``drawing.json``."""
@@ -288,6 +352,8 @@ class DrawingResult:
             "n_commanded": int(len(self.commanded)),
             "n_drawn": int(len(self.drawn)),
             "notes": list(self.notes),
+            "plant": dict(self.plant),
+            "controller_model": dict(self.controller_model),
         }
 
     def save(self, out_dir: str | os.PathLike[str]) -> tuple[Path, Path]:
@@ -306,7 +372,7 @@ class DrawingResult:
         return npz, js
 
 
-def draw(robot: "DrawingRobot", path_xy: np.ndarray, rate_hz: float = 50.0) -> DrawingResult:
+def draw(robot: "Rig", path_xy: np.ndarray, rate_hz: float = 50.0) -> DrawingResult:
     """Draw ``path_xy`` (P, 2) m in the table's drawing frame, sampled at ``rate_hz`` (t = arange(P) / rate_hz).
 
     Raises ``PathError`` for a malformed path or one leaving the drawing area or
@@ -335,8 +401,8 @@ def draw(robot: "DrawingRobot", path_xy: np.ndarray, rate_hz: float = 50.0) -> D
             f"path is too fast for the iiwa: joint{j + 1} would need {vmax[j]:.2f} rad/s at t = {t_cmd[k]:.2f} s; "
             f"expected <= {robot.kin.velocity_limit[j]:.2f} rad/s. Slow the path down (lower speed or higher duration)."
         )
-    if robot._mode == "servo" and robot.servo_feedforward == "contact":
-        robot.pen_force_n  # calibrate before the state is set up for this drawing
+    if robot.servo_feedforward == "contact":
+        pen_force(robot)  # calibrate before the state is set up for this drawing
     robot.reset(q_plan[0])
     log = simulate_joint_trajectory(robot, float(t_cmd[0]), q_d, qd_d, qdd_d, use_rollout=robot.use_rollout)
 
@@ -398,4 +464,6 @@ def draw(robot: "DrawingRobot", path_xy: np.ndarray, rate_hz: float = 50.0) -> D
         rate_hz=rate_hz,
         torque_limit_exceeded=exceeded,
         notes=notes,
+        plant=robot.plant.to_dict(),
+        controller_model=robot.controller_model.to_dict(),
     )
