@@ -134,13 +134,22 @@ def rms_mm(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def per_period_errors(phase: np.ndarray, path: np.ndarray, refs: list[np.ndarray]) -> list[dict]:
-    """MSE (m^2) and RMS (mm) of ``path`` against ``refs[j]`` over each whole period j of ``phase``."""
+    """Errors of ``path`` against ``refs[j]`` over each whole period j of ``phase``.
+
+    ``mse_m2`` and ``rms_mm`` sample by sample at the same phase; ``shape_rms_mm`` the RMS distance
+    to the reference curve (its timing ignored, so it does not depend on how a partial
+    demonstration was aligned in time).
+    """
+    from sim.metrics import distance_to_polyline
+
     out = []
     for j, ref in enumerate(refs):
         sel = (phase >= TWO_PI * j) & (phase < TWO_PI * (j + 1))
         target = reference_at(phase[sel], ref)
+        curve = reference_at(np.linspace(0.0, TWO_PI, 20 * ref.shape[0] + 1), ref)
+        shape = distance_to_polyline(path[sel], curve)
         out.append({"period": j + 1, "mse_m2": mse(target, path[sel]), "rms_mm": rms_mm(path[sel], target),
-                    "n_samples": int(sel.sum())})
+                    "shape_rms_mm": float(1e3 * np.sqrt(np.mean(shape**2))), "n_samples": int(sel.sum())})
     return out
 
 
@@ -408,8 +417,8 @@ def summary(metrics: dict) -> str:
     lines = [f"period: estimated {metrics['period_estimated_s']:.4f} s (taught {metrics['period_true_s']:g} s); "
              f"N = {metrics['n_kernels']}; contact {100 * metrics['contact_fraction']:.2f} %"]
     for p, c in zip(metrics["drawn_per_period"], metrics["commanded_per_period"]):
-        lines.append(f"  period {p['period']}: drawn {p['rms_mm']:.3f} mm RMS ({p['mse_m2']:.3g} m^2), "
-                     f"commanded {c['rms_mm']:.3f} mm")
+        lines.append(f"  period {p['period']}: drawn {p['rms_mm']:.3f} mm RMS ({p['mse_m2']:.3g} m^2, shape "
+                     f"{p['shape_rms_mm']:.3f} mm), commanded {c['rms_mm']:.3f} mm")
     u = metrics["update"]
     after = metrics["drawn_spread_after"]
     lines.append(f"drawn MSE spread, periods 2..{metrics['config']['n_before']}: {100 * metrics['drawn_spread_before']:.2f} %"
