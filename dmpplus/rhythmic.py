@@ -41,7 +41,7 @@ import numpy as np
 from . import _validation as v
 from .dynamics import euler_step, euler_step_limit, forcing_targets, integrate, max_step, sample_nodes
 from .errors import DMPError
-from .io import FORMAT, VERSION, atomic_write_text, register_kind
+from .io import FORMAT, VERSION, atomic_write_text, load_model, register_kind
 from .kernels import CHUNK_ROWS
 from .regression import global_least_squares, solve_lwr_with_bias, solve_lwr_without_bias
 
@@ -534,8 +534,6 @@ class _RhythmicPrimitive:
     @classmethod
     def load(cls, path):
         """Read a model written by :meth:`save`; refuses files of another kind."""
-        from .io import load_model
-
         return load_model(Path(path), expected=cls)
 
 
@@ -684,7 +682,6 @@ class RhythmicDMPPlus(_RhythmicPrimitive):
     def _forcing_chunk(self, phi, s):
         u = self._wrapped(phi)
         psi = self._basis(u)
-        d = s["weights"].shape[1]
         num = (psi * u) @ s["weights"] + psi @ s["biases"]
         return num / (psi.sum(axis=1) + self.epsilon)[:, None]
 

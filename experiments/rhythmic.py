@@ -28,7 +28,6 @@ Outputs in DIR: ``metrics.json``, ``paths.npz``, ``model.json``, ``model_updated
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
