@@ -39,9 +39,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from . import _validation as v
-from .dynamics import euler_step, forcing_targets, integrate
+from .dynamics import euler_step, euler_step_limit, forcing_targets, integrate, max_step, sample_nodes
 from .errors import DMPError
-from .io import FORMAT, VERSION, atomic_write_text, register_kind
+from .io import FORMAT, VERSION, atomic_write_text, load_model, register_kind
 from .kernels import CHUNK_ROWS
 from .regression import global_least_squares, solve_lwr_with_bias, solve_lwr_without_bias
 
@@ -304,6 +304,17 @@ class _RhythmicPrimitive:
         """``u = wrap(phi - c_i)``, ``(P, N)``."""
         return wrap_angle(phi[:, None] - self.centers)
 
+    def _check_step(self, dphi: float, per_period: int) -> None:
+        """Refuse a phase step ``dt / tau`` beyond :func:`dmpplus.dynamics.max_step` for these gains."""
+        limit = max_step(self.alpha_z, self.beta_z)
+        if not dphi <= limit:
+            raise DMPError(
+                f"the explicit Euler phase step 2 pi dt / T = {dphi:.4g} rad is beyond what the gains allow "
+                f"(alpha_z = {self.alpha_z:g}, beta_z = {self.beta_z:g}: stable below "
+                f"{euler_step_limit(self.alpha_z, self.beta_z):.4g}, accepted up to {limit:.4g}); use at least "
+                f"{int(np.ceil(TWO_PI / limit))} samples per period (got {per_period}), or smaller alpha_z/beta_z"
+            )
+
     # ------------------------------------------------------------------ learning
     def fit(self, t, y, *, period=None):
         """Learn from one or several periods: ``t`` ``(P,)`` s on a uniform grid, ``y`` ``(P,)`` or ``(P, D)``.
@@ -323,8 +334,7 @@ class _RhythmicPrimitive:
                 f"the demonstration spans {span + dt:.6g} s (with its last step) but the period is {T:.6g} s; "
                 "a rhythmic fit needs at least one whole period"
             )
-        if T < 4.0 * dt:
-            raise DMPError(f"period {T:.6g} s is shorter than 4 samples (dt = {dt:.6g} s); expected a longer period")
+        self._check_step(TWO_PI * dt / T, int(round(T / dt)))
         anchor = 0.5 * (y2.min(axis=0) + y2.max(axis=0))
         tau = T / TWO_PI
         f, z0 = forcing_targets(y2, dt, tau, anchor, self.alpha_z, self.beta_z)
@@ -439,8 +449,15 @@ class _RhythmicPrimitive:
         frequency is filtered as ``1 / T``. ``start`` (default: the
         demonstration's start, scaled by the amplitude), ``start_velocity`` (units/s; default the
         demonstration's, scaled) and ``phase0`` (rad, default 0: the phase of the demonstration's
-        first sample) set the initial state. Constant modulation on a uniform grid runs without a
-        per-sample Python loop. Returns ``(P, D)`` (``(P,)`` if fitted 1-D).
+        first sample) set the initial state.
+
+        The system is integrated on the model's own phase step ``2 pi dt / T`` (the training
+        grid's), where it is linear and time-invariant whatever the modulation (a frequency
+        change only moves the nodes in time), by :func:`dmpplus.dynamics.integrate` with no
+        per-sample loop; the output at ``t`` is the cubic Hermite interpolant of the Euler states
+        (:func:`dmpplus.dynamics.sample_nodes`), so the movement does not depend on the grid it is
+        sampled on, and the training grid gets the Euler states bit for bit.
+        Returns ``(P, D)`` (``(P,)`` if fitted 1-D).
         """
         s = self._require_fitted("rollout")
         if t is not None and n_periods is not None:
@@ -463,19 +480,29 @@ class _RhythmicPrimitive:
         T = 1.0 / smooth_profile(t, 1.0 / T, tc)
         g = smooth_profile(t, g, tc)
         y0, z0 = self._initial_state(s, start, start_velocity, r[0], g[0], T[0])
-        dphi = TWO_PI * np.diff(t) / T[:-1]  # phase step k -> k+1, (P-1,)
-        phi = float(phase0) + np.concatenate([[0.0], np.cumsum(dphi)])
-        f = self._forcing(np.mod(phi, TWO_PI), s) * r[:, None]
-        ab = self.alpha_z * self.beta_z
-        if np.ptp(dphi) <= v.UNIFORM_RTOL * dphi[0]:
-            # LTI: fold a moving anchor into the forcing term, alpha_z beta_z (g_k - g_0)
-            drive = f + ab * (g - g[0])
-            y = integrate(drive, y0, z0, g[0].copy(), float(dphi[0]) if dphi.size else 0.0, self.alpha_z, self.beta_z, n)
+        # phase at the requested times (the period of sample k holds over step k)
+        phi_t = np.concatenate([[0.0], np.cumsum(TWO_PI * np.diff(t) / T[:-1])])
+        # Euler nodes on the model's own phase step; their times, amplitudes and anchors
+        a = TWO_PI * s["dt"] / s["period"]
+        q = phi_t / a
+        q_last = float(q[-1])
+        on_node = abs(q_last - round(q_last)) <= 1e-6 * max(1.0, round(q_last))
+        n_nodes = max((int(round(q_last)) + 1) if on_node else (int(np.floor(q_last)) + 3), 3)
+        v.check_budget(n_nodes * (self._n_kernels_config + 4 * s["weights"].shape[1]) * 8 * 3,
+                       f"rollout over {q_last / TWO_PI * a:.6g} periods ({n_nodes} Euler nodes)",
+                       "a shorter time span or fewer periods")
+        phi_nodes = a * np.arange(n_nodes)
+        if np.all(r == r[0]) and np.all(g == g[0]):
+            r_n, g_n = np.full(n_nodes, r[0]), np.broadcast_to(g[0], (n_nodes, g.shape[1]))
         else:
-            y = np.empty((n, y0.shape[0]))
-            y[0], z = y0, z0
-            for k in range(n - 1):
-                y[k + 1], z = euler_step(y[k], z, f[k], g[k], dphi[k], self.alpha_z, self.beta_z)
+            t_n = np.interp(phi_nodes, phi_t, t)  # held at the ends beyond the requested span
+            r_n = np.interp(t_n, t, r)
+            g_n = np.column_stack([np.interp(t_n, t, g[:, d]) for d in range(g.shape[1])])
+        f = self._forcing(np.mod(float(phase0) + phi_nodes[: n_nodes - 2], TWO_PI), s) * r_n[: n_nodes - 2, None]
+        # a moving anchor is the fixed one plus a forcing term alpha_z beta_z (g_k - g_0)
+        f += (self.alpha_z * self.beta_z) * (g_n[: n_nodes - 2] - g_n[0])
+        nodes = integrate(f, y0, z0, g_n[0].copy(), a, self.alpha_z, self.beta_z, n_nodes)
+        y = sample_nodes(nodes, q)
         return y[:, 0] if s["one_dim"] else y
 
     def stepper(self, *, amplitude: float = 1.0, offset=None, period=None, start=None, start_velocity=None,
@@ -507,8 +534,6 @@ class _RhythmicPrimitive:
     @classmethod
     def load(cls, path):
         """Read a model written by :meth:`save`; refuses files of another kind."""
-        from .io import load_model
-
         return load_model(Path(path), expected=cls)
 
 
@@ -535,6 +560,7 @@ class RhythmicStepper:
         self.amplitude = float(amplitude)
         self.phi = float(phase0)
         self.t = 0.0
+        self._node_step = TWO_PI * self._s["dt"] / self._s["period"]
 
     @property
     def phase(self) -> float:
@@ -556,10 +582,14 @@ class RhythmicStepper:
             self.period = v.positive_float(period, "period")
         if offset is not None:
             self.anchor = v.point(offset, d, "offset")
-        f = self._model._forcing(np.array([self.phase]), self._s)[0] * self.amplitude
         a = TWO_PI * dt / self.period
-        self.y, self.z = euler_step(self.y, self.z, f, self.anchor, a, self._model.alpha_z, self._model.beta_z, c)
-        self.phi += a
+        # steps larger than the model's own phase step are split evenly (Euler stays on its nodes)
+        n_sub = max(1, int(np.ceil(a / self._node_step * (1.0 - 1e-12))))
+        h = a / n_sub
+        for _ in range(n_sub):
+            f = self._model._forcing(np.array([self.phase]), self._s)[0] * self.amplitude
+            self.y, self.z = euler_step(self.y, self.z, f, self.anchor, h, self._model.alpha_z, self._model.beta_z, c)
+            self.phi += h
         self.t += dt
         return self.y.copy()
 
@@ -652,7 +682,6 @@ class RhythmicDMPPlus(_RhythmicPrimitive):
     def _forcing_chunk(self, phi, s):
         u = self._wrapped(phi)
         psi = self._basis(u)
-        d = s["weights"].shape[1]
         num = (psi * u) @ s["weights"] + psi @ s["biases"]
         return num / (psi.sum(axis=1) + self.epsilon)[:, None]
 
@@ -728,30 +757,42 @@ class RhythmicDMPPlus(_RhythmicPrimitive):
     def align(self, t_seg, y_seg) -> np.ndarray:
         """Phases (rad, unwrapped, increasing) on the movement for a segment recorded on its own clock.
 
-        Its first and last samples are matched to the nearest points of the learned cycle, and
-        its samples are spread between those two phases in proportion to their time (the segment
-        is assumed to cover less than one period, at its own constant speed).
+        Its first and last samples are matched to the nearest points of the learned cycle; in
+        between, the segment's own timing (a person starting from rest, lagging, pausing) is
+        discarded: each sample is placed by its fraction of the segment's arc length, at the phase
+        where the learned cycle has covered the same fraction of its arc between those two phases.
+        The corrected stretch is thus traversed with the learned speed profile, scaled to its new length.
         """
         s = self._require_fitted("align")
         t_seg = v.time_vector(t_seg, "t_seg", min_samples=4)
         y2, _ = v.samples(y_seg, t_seg.shape[0], "y_seg")
         self._check_dims(y2, "y_seg")
         ph, cyc = self.limit_cycle()
-        a = ph[int(np.argmin(np.sum((cyc - y2[0]) ** 2, axis=1)))]
-        b = ph[int(np.argmin(np.sum((cyc - y2[-1]) ** 2, axis=1)))]
-        if b <= a:
-            b += TWO_PI
-        return a + (b - a) * (t_seg - t_seg[0]) / (t_seg[-1] - t_seg[0])
+        m = ph.shape[0]
+        ia = int(np.argmin(np.sum((cyc - y2[0]) ** 2, axis=1)))
+        ib = int(np.argmin(np.sum((cyc - y2[-1]) ** 2, axis=1)))
+        if ib <= ia:
+            ib += m
+        k = np.arange(ia, ib + 1)
+        arc0 = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(cyc[k % m], axis=0), axis=1))])
+        arc1 = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(y2, axis=0), axis=1))])
+        if arc0[-1] <= 0.0 or arc1[-1] <= 0.0:
+            raise DMPError("cannot align the segment: it (or the learned path between its ends) does not move")
+        phase_of_k = TWO_PI * k / m
+        out = np.interp(arc1 / arc1[-1], arc0 / arc0[-1], phase_of_k)
+        # samples where the pen stood still share a phase; keep the phases strictly increasing
+        return out + 1e-12 * (phase_of_k[-1] - phase_of_k[0]) * np.arange(out.shape[0]) / out.shape[0]
 
-    def update(self, t_seg, y_seg, *, clock: str = "movement", blend: float = 0.05) -> "RhythmicDMPPlus":
+    def update(self, t_seg, y_seg, *, clock: str = "movement", blend: float = 0.02) -> "RhythmicDMPPlus":
         """Algorithm 1 on the circle: a partial demonstration re-learns only the kernels whose windows it touches.
 
         ``t_seg`` ``(Q,)``: times on the movement's clock (``clock="movement"``: the phase is
         ``2 pi (t - t0) / T``, any period index, so a segment may wrap past the period's end) or on
-        the segment's own clock (``clock="own"``, aligned by :meth:`align`). ``y_seg`` ``(Q, D)``
+        the segment's own clock (``clock="own"``: placed by :meth:`align`, by arc length between
+        the phases nearest its ends). ``y_seg`` ``(Q, D)``
         covers less than one period. The learned steady cycle (:meth:`limit_cycle`) is spliced with
         the segment over its phase range (joined by a quintic smoothstep over ``blend`` of the range
-        at each end, ``0 <= blend <= 0.5``), the periodic eq. (7) targets of the spliced cycle are
+        at each end, ``0 <= blend <= 0.5``; default 2 %, as :func:`dmpplus.update.update`), the periodic eq. (7) targets of the spliced cycle are
         computed with this model's anchor, and the kernels whose windows ``|wrap(phi - c_i)| <=
         theta_i`` meet a changed target (Algorithm 1, lines 2-3) are re-learned (line 4) by eq. (9),
         or by least squares with all other kernels fixed (``fit="global"``). Every other parameter
