@@ -10,7 +10,7 @@ import sys
 from typing import Callable
 
 from .errors import RunError, Terminated
-from .folder import last_outcome
+from .folder import last_outcome, reset_outcome
 
 __all__ = ["cli_main", "describe_os_error", "EXIT_REFUSED", "EXIT_ENVIRONMENT", "EXIT_INTERRUPTED"]
 
@@ -47,6 +47,7 @@ def cli_main(work: Callable[[], int | None], *, errors: tuple[type[BaseException
     ``MemoryError`` likewise. Ctrl-C prints "interrupted; <what was kept>" and exits 130, SIGTERM
     143. Anything else is a bug and keeps its traceback.
     """
+    reset_outcome()
     old_term = None
     try:
         old_term = signal.signal(signal.SIGTERM, _on_sigterm)

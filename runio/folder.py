@@ -54,6 +54,10 @@ MARGIN_BYTES = 1 << 20
 _state = {"outcome": None}
 
 
+def reset_outcome() -> None:
+    _state["outcome"] = None
+
+
 def last_outcome() -> str | None:
     """What the last RunFolder that ended with an exception left behind, in words (for cli_main)."""
     return _state["outcome"]
@@ -269,8 +273,13 @@ class RunFolder:
     def __exit__(self, typ, exc, tb) -> bool:
         try:
             if typ is None:
-                with _signals_deferred() as pending:
-                    self._commit()
+                try:
+                    with _signals_deferred() as pending:
+                        self._commit()
+                except BaseException:
+                    _remove(self.dir)  # gone already after the commit point (renamed)
+                    _state["outcome"] = f"nothing replaced in {self.out}"
+                    raise
                 if pending:
                     _state["outcome"] = f"the outputs in {self.out} were complete and kept"
                     raise KeyboardInterrupt if pending[0] == signal.SIGINT else Terminated

@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from runio import visible_entries
+from test_cli_runio import _set as fake_set
 from test_cli_runio import assert_complete_set
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -90,8 +91,7 @@ def test_uji_refuses_a_negative_seed_before_any_work(tmp_path):
 @pytest.mark.parametrize("sig, code, word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")])
 def test_uji_stopped_in_its_perturbation_study_keeps_the_previous_set(tmp_path, sig, code, word):
     out = tmp_path / "o"
-    p = cli("experiments.uji", "--data", SUBSET, "--out", out, *UJI_FAST)
-    assert p.returncode == 0, p.stderr
+    fake_set(out, {"table2.json": "{}", "fig6.png": "an older run's"})  # any complete set: the policy is blind to it
     before = snapshot(out)
     proc = subprocess.Popen([sys.executable, "-m", "experiments.uji", "--data", str(SUBSET), "--out", str(out),
                              "--overwrite", "--quiet", "--perturbations", "50", "--no-sensitivity"],
@@ -117,8 +117,7 @@ def test_uji_stopped_in_its_perturbation_study_keeps_the_previous_set(tmp_path, 
 ])
 def test_a_full_disk_keeps_the_previous_set(tmp_path, module, extra):
     out = tmp_path / "o"
-    p = cli(module, "--out", out, *extra)
-    assert p.returncode == 0, p.stderr
+    fake_set(out, {"table.json": "{}", "fig.png": "an older run's"})  # any complete set: the policy is blind to it
     before = snapshot(out)
 
     def limit():

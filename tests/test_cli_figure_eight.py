@@ -63,18 +63,6 @@ def test_a_run_writes_one_complete_traceable_set_with_one_mode(previous):
     assert {p.stat().st_mode & 0o777 for p in out.iterdir()} == {FILE_MODE}
 
 
-def test_overwrite_replaces_the_whole_set_so_no_older_file_stays_beside_the_new_ones(previous, tmp_path):
-    work = tmp_path / "o"
-    shutil.copytree(previous[0], work)
-    assert (work / "figure_eight.rrd").is_file()
-    p = run("--out", work, "--seed", 1, "--overwrite")  # no recording this time
-    assert p.returncode == 0, p.stderr
-    m = assert_complete_set(work)
-    assert not (work / "figure_eight.rrd").exists()
-    metrics = json.loads((work / "metrics.json").read_text())
-    assert metrics["config"]["seed"] == 1 and metrics["run_id"] == m["run_id"]
-
-
 def test_a_second_run_on_the_same_folder_is_refused_while_the_first_runs(tmp_path):
     out = tmp_path / "o"
     first = start("--out", out)
@@ -95,13 +83,18 @@ def test_a_second_run_on_the_same_folder_is_refused_while_the_first_runs(tmp_pat
 
 @pytest.mark.slow
 def test_sigkill_at_random_moments_leaves_nothing_or_the_previous_set_and_a_rerun_works(previous, tmp_path):
-    """Several seeded kill times spread over a whole run (its writing phase included)."""
+    """--overwrite replaces a set as a whole; then seeded kill times spread over a whole run (writing included)."""
     work = tmp_path / "kept"
     shutil.copytree(previous[0], work)
+    assert (work / "figure_eight.rrd").is_file()
     t0 = time.perf_counter()
-    p = run("--out", work, "--overwrite")  # the previous set, and how long such a run takes now
-    duration_s = time.perf_counter() - t0
+    p = run("--out", work, "--seed", 1, "--overwrite")  # no recording: the older set goes as a whole
+    duration_s = time.perf_counter() - t0  # how long such a run takes now
     assert p.returncode == 0, p.stderr
+    m = assert_complete_set(work)
+    assert not (work / "figure_eight.rrd").exists()
+    metrics = json.loads((work / "metrics.json").read_text())
+    assert metrics["config"]["seed"] == 1 and metrics["run_id"] == m["run_id"]
     before = snapshot(work)
     empty = tmp_path / "empty"
     outcomes = []

@@ -177,3 +177,12 @@ def test_cli_main_maps_endings_to_one_line_and_exit_codes(capsys):
     err = capsys.readouterr().err.splitlines()
     assert err[:3] == ["error: bad --out", "error: 'x'", "error: cannot write /ro/metrics.json: Read-only file system (errno EROFS)"]
     assert err[3].startswith("interrupted; ") and err[4].startswith("error: out of memory")
+
+
+def test_a_file_another_program_wrote_meanwhile_is_never_replaced_without_overwrite(tmp_path):
+    out = tmp_path / "o"
+    with pytest.raises(RunError, match="gained a.txt during the run"):
+        with RunFolder(out) as run:
+            runio.write_text(run.path("a.txt"), "ours")
+            (out / "a.txt").write_text("theirs")
+    assert os.listdir(out) == ["a.txt"] and (out / "a.txt").read_text() == "theirs"
