@@ -164,3 +164,19 @@ def test_sim_bench_checks_its_folder_before_the_benchmark(tmp_path):
     err = one_line_error(sim("sim.bench", "--out", tmp_path, "--repeat", "1"))
     assert "is not empty" in err and time.perf_counter() - t0 < 10
     assert one_line_error(sim("sim.bench", "--repeat", "0")) == "error: --repeat must be >= 1; got 0"
+
+
+def test_a_read_only_out_is_one_line_before_any_work(circle, tmp_path):
+    """A read-only bind mount of --out in a private mount namespace (root ignores permission bits)."""
+    out = tmp_path / "ro"
+    out.mkdir()
+    probe = subprocess.run(["unshare", "-m", "sh", "-c", f"mount --bind {out} {out} && mount -o remount,bind,ro {out}"],
+                           capture_output=True)
+    if probe.returncode != 0:
+        pytest.skip(f"no private read-only mount here: {probe.stderr.decode().strip()}")
+    script = (f"mount --bind {out} {out} && mount -o remount,bind,ro {out} && "
+              f"exec {sys.executable} -m sim.draw {circle} --out {out}")
+    p = subprocess.run(["unshare", "-m", "sh", "-c", script], cwd=ROOT, env=ENV, capture_output=True, text=True,
+                       timeout=120)
+    assert one_line_error(p) == f"error: --out {out} is not writable: Read-only file system"
+    assert os.listdir(out) == []
