@@ -9,6 +9,7 @@ Pure numerical code (numpy, scipy). Arrays of samples are ``(P, D)``: P samples,
 >>> y = model.rollout()
 """
 
+from .cartesian import CartesianDMPPlus  # issue 12
 from .errors import DMPError, DMPWarning
 from .io import load_model as load
 from .metrics import mse, resample_uniform
@@ -21,6 +22,7 @@ __all__ = [
     "DMP",
     "DMPPlus",
     "DMPStepper",
+    "CartesianDMPPlus",
     "DMPError",
     "DMPWarning",
     "load",

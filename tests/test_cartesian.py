@@ -171,3 +171,12 @@ def test_bench_section_beats_movement_primitives_at_equal_n():
         assert rows["dmpplus_cartesian_lwr"]["orientation_rms_rad"] < peer
         assert rows["dmpplus_cartesian_global"]["orientation_rms_rad"] < peer
     assert "## Cartesian poses" in "\n".join(bench.render_cartesian(sec))
+
+
+def test_generic_select_n_kernels_takes_the_cartesian_kind():
+    from dmpplus import CartesianDMPPlus as Exported, select_n_kernels
+
+    t, poses = demo()
+    sel = select_n_kernels(t, poses, 1e-8, kind=Exported, phi_rad2=1e-6, n_max=40)
+    assert isinstance(sel.model, CartesianDMPPlus)
+    assert sel.position_mse < 1e-8 and sel.orientation_mse_rad2 < 1e-6

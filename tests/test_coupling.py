@@ -129,3 +129,17 @@ def test_a_plain_callable_is_an_acceleration_term(eight):
     push = closed_loop_rollout(model, lambda yy, vv: np.array([0.0, 0.001]))
     assert np.all(push[1:, 1] >= model.rollout()[1:, 1] - 1e-15)
     assert push[-1, 1] > model.rollout()[-1, 1] + 1e-5
+
+
+def test_stepper_takes_coupling_terms_step_by_step(eight):
+    t, y, model = eight
+    obstacle = ModulationObstacle(y[120], 0.015, margin=0.004)
+    stepper = model.stepper()
+    path = np.array([y[0]] + [stepper.step(0.02, coupling=obstacle) for _ in range(500)])
+    assert clearance(model.rollout(), obstacle) < 0
+    assert clearance(path, obstacle) >= 0.004 * 0.99
+    # an acceleration-level term through the stepper equals the closed-loop rollout's recursion at dt = h
+    push = lambda yy, vv: np.array([0.0, 0.001])  # noqa: E731
+    stepper = model.stepper()
+    stepped = np.array([y[0]] + [stepper.step(0.02, coupling=push) for _ in range(500)])
+    assert np.max(np.abs(stepped - model.rollout(coupling=push))) < 1e-12
