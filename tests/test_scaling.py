@@ -152,3 +152,16 @@ def test_scaling_experiment_figure_data():
             assert case["finite"] and case["end_error"] < 1e-2
         if mode != "rotation":
             assert all(c["x_max"] > 0.25 and c["x_min"] > -0.05 for c in cases.values())  # x never flipped
+
+
+def test_update_of_a_final_velocity_model_keeps_it_local():
+    y = np.sin(2 * T)
+    model = DMPPlus(20, final_velocity=True).fit(T, y)
+    seg = y[200:300] + 0.02 * np.sin(np.linspace(0, np.pi, 100)) ** 2
+    new = model.update(T[200:300], seg)
+    others = np.setdiff1d(np.arange(20), new.updated_kernels)
+    assert np.array_equal(new.weights[others], model.weights[others])
+    assert np.max(np.abs(new.rollout()[200:300] - seg)) < 1e-3
+    assert end_velocity(new.rollout()) == pytest.approx(end_velocity(y), abs=0.01)
+    with pytest.raises(DMPError, match="method='position'"):
+        model.update(T[200:300], seg, method="paper")
