@@ -180,3 +180,18 @@ def test_generic_select_n_kernels_takes_the_cartesian_kind():
     sel = select_n_kernels(t, poses, 1e-8, kind=Exported, phi_rad2=1e-6, n_max=40)
     assert isinstance(sel.model, CartesianDMPPlus)
     assert sel.position_mse < 1e-8 and sel.orientation_mse_rad2 < 1e-6
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(-3.0, 3.0, allow_nan=False), min_size=3, max_size=3),
+       st.lists(st.floats(-3.0, 3.0, allow_nan=False), min_size=3, max_size=3))
+def test_quaternion_products_and_logs_agree(a, b):
+    p, q = quat.exp(np.array(a)), quat.exp(np.array(b))
+    pq = quat.multiply(p, q)
+    assert abs(np.linalg.norm(pq) - 1.0) < 1e-12
+    # the angle between p and p*q is the angle of q
+    assert quat.angle_between(p, quat.multiply(q, p)) == pytest.approx(quat.angle_between(np.array([1.0, 0, 0, 0]), q), abs=1e-9)
+    assert np.allclose(quat.multiply(pq, quat.conjugate(q)), p, atol=1e-12)

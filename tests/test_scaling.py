@@ -165,3 +165,18 @@ def test_update_of_a_final_velocity_model_keeps_it_local():
     assert end_velocity(new.rollout()) == pytest.approx(end_velocity(y), abs=0.01)
     with pytest.raises(DMPError, match="method='position'"):
         model.update(T[200:300], seg, method="paper")
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(-5.0, 5.0, allow_nan=False), st.floats(-5.0, 5.0, allow_nan=False))
+def test_rotation_scaling_maps_the_shape_exactly_to_any_goal(gx, gy):
+    y = np.column_stack([T, 0.2 * np.sin(np.pi * T)])
+    model = DMPPlus(10, scaling="rotation").fit(T, y)
+    out = model.rollout(goal=[gx, gy])
+    assert np.all(np.isfinite(out))
+    m = scaling_matrix("rotation", y[0], y[-1], y[0], np.array([gx, gy]), np.ptp(y, axis=0))
+    expected = model.rollout() @ m.T
+    assert np.max(np.abs(out - expected)) < 1e-9 * max(1.0, abs(gx), abs(gy))
