@@ -1,3 +1,4 @@
+import signal
 import warnings
 from pathlib import Path
 
@@ -6,6 +7,12 @@ import pytest
 
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
+
+# A shell that starts a job in the background (`cmd &` in a script) makes it ignore SIGINT, and
+# children inherit that: the Ctrl-C tests would then test the shell, not the code. Give this
+# process, and so every command line the tests start, Python's default Ctrl-C behaviour.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture
