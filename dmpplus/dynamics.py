@@ -139,7 +139,12 @@ def node_tolerance(q: np.ndarray, t_abs: np.ndarray | float = 0.0, h: float = 1.
     """How far (in nodes) a fractional node index ``q = (t - t0) / h`` may sit from an integer and
     still be that node: ``NODE_SNAP`` relative, plus the rounding of times of magnitude ``t_abs``
     (``|t| + |t0|``) measured in steps of ``h`` seconds."""
-    return NODE_SNAP * np.maximum(1.0, np.abs(q)) + 64.0 * np.finfo(float).eps * np.asarray(t_abs) / h
+    if np.isscalar(q) and np.isscalar(t_abs):
+        return NODE_SNAP * max(1.0, abs(float(q))) + _ROUNDING * float(t_abs) / h
+    return NODE_SNAP * np.maximum(1.0, np.abs(q)) + _ROUNDING * np.asarray(t_abs) / h
+
+
+_ROUNDING = 64.0 * float(np.finfo(float).eps)
 
 
 def sample_nodes(nodes: np.ndarray, q: np.ndarray, tol: np.ndarray | float | None = None) -> np.ndarray:
@@ -154,10 +159,14 @@ def sample_nodes(nodes: np.ndarray, q: np.ndarray, tol: np.ndarray | float | Non
     ``q <= K - 2`` for the central tangent at the right node (``K - 1`` falls back to a one-sided one).
     """
     last = nodes.shape[0] - 1
-    r = np.rint(q)
-    on = np.abs(q - r) <= (node_tolerance(q) if tol is None else tol)
-    if on.all():
-        return nodes[r.astype(np.int64)]
+    if tol is None:
+        tol = node_tolerance(q)
+    idx = (q + 0.5).astype(np.int64)  # the nearest node (q >= 0)
+    dev = np.abs(q - idx)
+    if np.isscalar(tol) and dev.max(initial=0.0) <= tol:  # every time on a node: the Euler states themselves
+        return nodes[idx]
+    r = idx.astype(float)
+    on = dev <= tol
     qs = np.where(on, r, q)
     k = np.minimum(np.floor(qs), last - 1)
     u = qs - k  # in [0, 1]; exactly 0 or 1 on a node, where the weights below are exactly 0 and 1

@@ -82,11 +82,19 @@ class _MovementPrimitive:
         self._node_drive_cache: np.ndarray | None = None  # the drive of eq. (1) at the training nodes
         self._online: dict[str, Any] | None = None  # partial_fit's running moments
 
+    def _placed(self) -> tuple[np.ndarray, np.ndarray]:
+        """Centres and widths of eq. (11) for the current options (computed once per setting)."""
+        key = (self._n_kernels_config, self.alpha_x, self.width)
+        if getattr(self, "_placement", None) is None or self._placement[0] != key:
+            with np.errstate(all="ignore"):
+                c, h = place_kernels(*key)
+            self._placement = (key, c, h)
+        return self._placement[1].copy(), self._placement[2].copy()
+
     def _check_kernel_placement(self) -> None:
         """Refuse gains whose kernels of eq. (11) cannot be represented (centres or widths under/overflow)."""
-        with np.errstate(all="ignore"):
-            c, h = place_kernels(self._n_kernels_config, self.alpha_x, self.width)
-        ok = np.all(c > 1e-300) and np.all(np.diff(c) < 0) and np.all(np.isfinite(h)) and np.all(h < 1e300)
+        c, h = self._placed()
+        ok = c[-1] > 1e-300 and np.all(np.diff(c) < 0) and np.all(np.isfinite(h)) and h.max() < 1e300
         if not ok:
             raise DMPError(
                 f"alpha_x = {self.alpha_x:g} with {self._n_kernels_config} kernels places kernel centres "
@@ -116,14 +124,14 @@ class _MovementPrimitive:
     def centers(self) -> np.ndarray:
         """Kernel centres ``c_i`` in phase, ``(N,)``, decreasing."""
         if self._state is None:
-            return place_kernels(self._n_kernels_config, self.alpha_x, self.width)[0]
+            return self._placed()[0]
         return self._state["centers"].copy()
 
     @property
     def widths(self) -> np.ndarray:
         """Kernel widths ``h_i`` of eq. (11) (inverse squared length), ``(N,)``."""
         if self._state is None:
-            return place_kernels(self._n_kernels_config, self.alpha_x, self.width)[1]
+            return self._placed()[1]
         return self._state["widths"].copy()
 
     @property
@@ -248,7 +256,7 @@ class _MovementPrimitive:
         if self.final_velocity:  # Kober et al. (2010): learn net of the moving goal (dmpplus.generalization)
             f, goal_velocity = subtract_final_velocity(f, y2, dt, duration, self.alpha_z, self.beta_z)
         x = phase(np.arange(f.shape[0]) * dt, duration, self.alpha_x)
-        centers, widths = place_kernels(self._n_kernels_config, self.alpha_x, self.width)
+        centers, widths = self._placed()
         weights, biases = self._regress(x, f, centers, widths)
         if not (np.all(np.isfinite(weights)) and (biases is None or np.all(np.isfinite(biases)))):
             raise DMPError(
@@ -487,16 +495,19 @@ class _MovementPrimitive:
         n_sub = self._substeps(s, tau, max_step)
         h = self._node_step(s, n_sub) * tau  # node spacing in playback seconds
         q = (t - t[0]) / h
-        tol = node_tolerance(q, np.abs(t) + abs(t[0]), h)
         q_last = float(q[-1])
-        on_node = abs(q_last - round(q_last)) <= tol[-1]
+        t_first, t_last = float(t[0]), float(t[-1])
+        tol = node_tolerance(q_last, max(abs(t_first), abs(t_last)) + abs(t_first), h)  # one bound for all
+        on_node = abs(q_last - round(q_last)) <= tol
         n_nodes = (int(round(q_last)) + 1) if on_node else (int(np.floor(q_last)) + 3)
         n_nodes = max(n_nodes, 3)
-        v.check_budget(
-            n_nodes * s["weights"].shape[1] * 8 * 4,
-            f"rollout over {t[-1] - t[0]:.6g} s with a model step of {h:.4g} s ({n_nodes} Euler nodes)",
-            "a shorter time span, a longer duration or a larger max_step",
-        )
+        n_bytes = n_nodes * s["weights"].shape[1] * 8 * 4
+        if n_bytes > v.MEMORY_BUDGET:
+            v.check_budget(
+                n_bytes,
+                f"rollout over {t_last - t_first:.6g} s with a model step of {h:.4g} s ({n_nodes} Euler nodes)",
+                "a shorter time span, a longer duration or a larger max_step",
+            )
         self._check_step(self._node_step(s), s["n_samples"], "rollout")
         nodes = self._nodes(s, n_nodes, y0, z0, g, n_sub, play)
         y = sample_nodes(nodes, q, tol)

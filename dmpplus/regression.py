@@ -27,7 +27,9 @@ def _chunks(n: int, n_cols: int):
         yield s, min(n, s + size)
 
 
-def lwr_moments(x: np.ndarray, f: np.ndarray, basis: Basis, sample_weights: np.ndarray | None = None) -> np.ndarray:
+def lwr_moments(
+    x: np.ndarray, f: np.ndarray, basis: Basis, sample_weights: np.ndarray | None = None, n_cols: int | None = None
+) -> np.ndarray:
     """Kernel-weighted moments ``sum_k psi_i(x_k) q_k [1, x, x^2, f, x f]``, ``(N, 3 + 2D)``.
 
     One matrix product per chunk gathers every kernel's sums of eq. (9) at once. ``sample_weights``
@@ -37,7 +39,8 @@ def lwr_moments(x: np.ndarray, f: np.ndarray, basis: Basis, sample_weights: np.n
     if sample_weights is not None:
         cols *= sample_weights[:, None]
     total = None
-    n_cols = basis(x[:1]).shape[1] if x.shape[0] else 1  # chunks of at most CHUNK_ENTRIES entries
+    if n_cols is None:  # the basis's width sets the chunk size (at most CHUNK_ENTRIES entries)
+        n_cols = basis(x[:1]).shape[1] if x.shape[0] else 1
     for s, e in _chunks(x.shape[0], n_cols):
         m = basis(x[s:e]).T @ cols[s:e]
         total = m if total is None else total + m
@@ -104,7 +107,7 @@ def solve_lwr_without_bias(m: np.ndarray) -> np.ndarray:
 
 def lwr_with_bias(x, f, basis: Basis, centers) -> tuple[np.ndarray, np.ndarray]:
     """Eq. (9) on a whole demonstration (see :func:`solve_lwr_with_bias`)."""
-    return solve_lwr_with_bias(lwr_moments(x, f, basis), centers)
+    return solve_lwr_with_bias(lwr_moments(x, f, basis, n_cols=len(centers)), centers)
 
 
 def lwr_without_bias(x, f, basis: Basis) -> np.ndarray:
