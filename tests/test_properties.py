@@ -18,8 +18,9 @@ from dmpplus import DMP, DMPError, DMPPlus, DMPWarning
 
 SAME_MOVEMENT_RTOL = 1e-9
 #: The stepper runs the Euler recursion state by state, the rollout as a linear filter: rounding
-#: differs and is amplified by the system's sensitivity; measured well below this on the suite.
-STEPPER_RTOL = 1e-6
+#: differs and is amplified by the system's sensitivity. Measured worst case over 1500 examples:
+#: 3.6e-6 (alpha_z = 0.18, nearly a double integrator, driven by a global fit of noise); typical 1e-13.
+STEPPER_RTOL = 1e-4
 
 log_floats = lambda lo, hi: st.floats(np.log10(lo), np.log10(hi)).map(lambda e: float(10.0**e))  # noqa: E731
 
