@@ -196,3 +196,15 @@ def test_unreadable_file_is_a_dmp_error(saved, tmp_path, monkeypatch):
     monkeypatch.setattr(pathlib.Path, "read_text", denied)
     with pytest.raises(DMPError, match="cannot read"):
         DMPPlus.load(saved / "plus.json")
+
+
+def test_saving_non_finite_parameters_is_a_dmp_error(tmp_path):
+    """Issue 9: save() of a model with inf/NaN raised json's raw ValueError. The library no longer
+    makes such models (unstable gains are refused); a tampered state is refused on save."""
+    t = np.linspace(0.0, 1.0, 100)
+    m = DMPPlus(5).fit(t, figure_eight(t))
+    m._state["weights"] = m._state["weights"].copy()
+    m._state["weights"][0, 0] = np.inf
+    with pytest.raises(DMPError, match="must be finite"):
+        m.save(tmp_path / "m.json")
+    assert not (tmp_path / "m.json").exists()
