@@ -793,7 +793,18 @@ class DMPPlus(_MovementPrimitive):
         return truncation_radius(self.widths, self.truncation)
 
     def _basis(self, x, centers, widths):
-        psi = truncated_basis(x, centers, widths, self.truncation)
+        if x.shape[0] >= 256 and centers.shape[0] >= 8:
+            # only kernels whose window meets this chunk's phase range can be non-zero: evaluate
+            # those and leave the rest exactly 0, as eq. (12) makes them (same values bit for bit;
+            # the margin keeps every kernel with a sample inside)
+            theta = truncation_radius(widths, self.truncation) * (1.0 + 1e-9)
+            lo, hi = x.min(), x.max()
+            active = np.flatnonzero((centers - theta <= hi) & (centers + theta >= lo))
+            psi = np.zeros((x.shape[0], centers.shape[0]))
+            if active.size:
+                psi[:, active] = truncated_basis(x, centers[active], widths[active], self.truncation)
+        else:
+            psi = truncated_basis(x, centers, widths, self.truncation)
         # With eq. (11) and few kernels the last window reaches x = 0, so its bias would act forever
         # and the system would settle off the goal. No demonstration sample lies beyond the end of
         # the movement, so switching the kernels off there changes no fit and restores f -> 0.
