@@ -11,7 +11,7 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
 from dmpplus import DMP, DMPError, DMPPlus, DMPWarning
@@ -178,3 +178,60 @@ def test_any_option_value_is_accepted_or_a_dmp_error(value):
                 DMPPlus(10, **{name: value})
         except DMPError:
             pass
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(demonstrations(), st.integers(2, 40), st.data())
+def test_update_is_finite_or_a_dmp_error(demo, n, data):
+    """Algorithm 1 on random segments (own clock or the movement's, any method and blend)."""
+    t, y = demo
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DMPWarning)
+        try:
+            m = DMPPlus(n).fit(t, y)
+        except DMPError:
+            return
+        a = data.draw(st.integers(0, t.shape[0] - 2))
+        b = data.draw(st.integers(a + 1, t.shape[0] - 1))
+        bump = data.draw(st.floats(-1.0, 1.0)) * (np.ptp(y) + 1.0)
+        seg_t, seg_y = t[a : b + 1], y[a : b + 1] + bump * np.sin(np.linspace(0, np.pi, b - a + 1))[:, None]
+        opts = {
+            "method": data.draw(st.sampled_from(["position", "lsq", "paper"])),
+            "blend": data.draw(st.floats(0.0, 0.5)),
+            "clock": data.draw(st.sampled_from(["movement", "own"])),
+        }
+        if data.draw(st.booleans()):
+            opts["phi"] = data.draw(log_floats(1e-12, 1.0))
+        try:
+            new = m.update(seg_t, seg_y, **opts)
+        except DMPError:
+            event("update refused")
+            return
+        out = new.rollout()
+    event("updated")
+    assert np.all(np.isfinite(out))
+    assert np.all(np.isfinite(new.weights)) and np.all(np.isfinite(new.biases))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(demonstrations(), st.integers(2, 40), st.lists(st.integers(1, 200), min_size=1, max_size=8),
+       st.floats(0.5, 1.0))
+def test_partial_fit_is_finite_or_a_dmp_error(demo, n, sizes, forgetting):
+    """Online learning over random chunkings: finite after every chunk, or a DMPError."""
+    t, y = demo
+    m = DMPPlus(n)
+    a = 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DMPWarning)
+        for k in sizes:
+            if a >= t.shape[0]:
+                break
+            try:
+                m.partial_fit(t[a : a + k], y[a : a + k], duration=t[-1] - t[0], forgetting=forgetting)
+            except DMPError:
+                event("chunk refused")
+                return
+            event("chunk learned")
+            a += k
+            assert np.all(np.isfinite(m.weights)) and np.all(np.isfinite(m.biases))
+            assert np.all(np.isfinite(m.rollout()))
