@@ -44,7 +44,8 @@ from typing import Any
 
 import numpy as np
 
-from experiments._common import loadavg, write_text
+import runio
+from experiments._common import ExperimentError, loadavg, write_text
 from experiments.peers import PIP_HINT, Adapter, peer_adapters
 
 SCHEMA = "dmpplus-bench/1"
@@ -535,6 +536,8 @@ def render_markdown(report: dict) -> str:
             )
     if report.get("cartesian"):
         lines += [""] + render_cartesian(report["cartesian"])
+    if report.get("rhythmic"):
+        lines += [""] + render_rhythmic(report["rhythmic"])
     lines += ["", "## Method parameters", ""]
     settings = report.get("our_model_settings", {})
     for m, d in report["methods"].items():
@@ -722,20 +725,108 @@ def render_cartesian(section: dict) -> list[str]:
     return lines + [""]
 
 
+# ---------------------------------------------------------------- rhythmic (issue 13)
+#: One period of each signal, P samples over T seconds, [0, T) (the period closes on itself).
+RHYTHMIC = {"n_samples": 500, "period_s": 10.0, "kernels": [10, 20, 40], "sharpness": [4, 8, 20, 40, 80]}
+RHYTHMIC_QUICK = {"n_samples": 500, "period_s": 10.0, "kernels": [20], "sharpness": [20]}
+
+
+def rhythmic_signals(n_samples: int, period: float, sharpness: list[float]) -> tuple[np.ndarray, dict]:
+    """``t`` ``(P,)`` and signals over one period: the 20 x 10 cm eight (x, y) at constant speed, and
+    ``bump_h<k>``: a von Mises bump ``exp(k (cos(phi) - 1))`` (angular width ``1/sqrt(k)`` rad) on ``0.3 sin(phi)``."""
+    t = np.arange(n_samples) * (period / n_samples)
+    phi = 2 * np.pi * t / period
+    sig = {"eight_xy": np.column_stack([0.1 * np.sin(phi + 1.5 * np.pi), 0.05 * np.sin(2 * phi + 3 * np.pi)])}
+    for k in sharpness:
+        sig[f"bump_h{k:g}"] = np.exp(k * (np.cos(phi) - 1.0)) + 0.3 * np.sin(phi)
+    return t, sig
+
+
+def run_rhythmic(cfg: dict, repeats: int) -> dict:
+    """RhythmicDMPPlus (lwr, global) and RhythmicDMP against pydmps' DMPs_rhythmic at equal N, same period, same grid.
+
+    Errors: ``dmpplus.mse`` over the second period (the steady oscillation; pydmps starts from
+    rest, ours from the demonstration's start state) and over the first.
+    """
+    from dmpplus import RhythmicDMP, RhythmicDMPPlus, mse
+    from experiments.peers import _probe, fit_pydmps_rhythmic, rollout_pydmps_rhythmic
+
+    t, signals = rhythmic_signals(cfg["n_samples"], cfg["period_s"], cfg["sharpness"])
+    T, P = cfg["period_s"], cfg["n_samples"]
+    ok, ver, why = _probe("pydmps.dmp_rhythmic", "pydmps")
+    methods = {
+        "rhythmic_dmpplus_lwr": (lambda n, y: RhythmicDMPPlus(n).fit(t, y, period=T), lambda m: m.rollout(n_periods=2)),
+        "rhythmic_dmpplus_global": (lambda n, y: RhythmicDMPPlus(n, fit="global").fit(t, y, period=T),
+                                    lambda m: m.rollout(n_periods=2)),
+        "rhythmic_dmp_lwr": (lambda n, y: RhythmicDMP(n).fit(t, y, period=T), lambda m: m.rollout(n_periods=2)),
+        "rhythmic_dmp_global": (lambda n, y: RhythmicDMP(n, fit="global").fit(t, y, period=T),
+                                lambda m: m.rollout(n_periods=2)),
+    }
+    if ok:
+        methods["pydmps_rhythmic"] = (lambda n, y: fit_pydmps_rhythmic(t, y, n), lambda m: rollout_pydmps_rhythmic(m, 2))
+    rows = []
+    for name_sig, y in signals.items():
+        kernels = cfg["kernels"] if name_sig in ("eight_xy", "bump_h20") else [20]
+        for n in kernels:
+            for name, (fit, roll) in methods.items():
+                fit_s, model = _timed(lambda: fit(n, y), repeats)
+                roll_s, out = _timed(lambda: roll(model), repeats)
+                rows.append({"signal": name_sig, "method": name, "n_kernels": n,
+                             "mse_first_period": mse(y, out[:P]), "mse_steady_period": mse(y, out[P : 2 * P]),
+                             "fit_median_s": statistics.median(fit_s), "rollout_median_s": statistics.median(roll_s)})
+    return {"config": cfg, "repeats": repeats, "rows": rows, "pydmps_version": ver,
+            "skipped": None if ok else why,
+            "peer_settings": "pydmps DMPs_rhythmic defaults (h = N, anchor = midrange, starts from rest), "
+            "dt = 2 pi / P so one period is P steps, timesteps = P"}
+
+
+def render_rhythmic(section: dict) -> list[str]:
+    cfg = section["config"]
+    rows = section["rows"]
+    lines = [
+        "## Rhythmic (one period, repeated)",
+        "",
+        f"P = {cfg['n_samples']} samples per period of {cfg['period_s']} s. MSE over the second period (steady "
+        "oscillation) and the first; ratio = method's steady MSE / rhythmic DMP+ LWR's at the same N and signal. "
+        f"{section['peer_settings']}. Medians of {section['repeats']} timings (2 periods rolled out).",
+        "",
+        "| signal | N | method | MSE steady | MSE first period | / DMP+ lwr | fit (ms) | rollout (ms) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    ref = {(r["signal"], r["n_kernels"]): r["mse_steady_period"] for r in rows if r["method"] == "rhythmic_dmpplus_lwr"}
+    for r in rows:
+        ratio = r["mse_steady_period"] / ref[(r["signal"], r["n_kernels"])]
+        lines.append(f"| {r['signal']} | {r['n_kernels']} | {r['method']} | {r['mse_steady_period']:.2e} | "
+                     f"{r['mse_first_period']:.2e} | {ratio:.3g} | {1e3 * r['fit_median_s']:.2f} | "
+                     f"{1e3 * r['rollout_median_s']:.2f} |")
+    if section.get("skipped"):
+        lines += ["", f"Skipped: {section['skipped']}"]
+    return lines + [""]
+
+
 def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = False, scale: bool = True,
         progress: bool = True) -> dict:
+    """Measure and write ``bench.json``, ``bench.md`` (and ``run.json``) into ``out`` as one set.
+
+    ``out`` is checked and locked (:class:`runio.RunFolder`) before the first measurement, so a
+    folder that cannot take the results fails at once, not after the benchmark.
+    """
+    if not (isinstance(repeats, int) and repeats >= 1):
+        raise ExperimentError(f"--repeats must be an integer >= 1; got {repeats}")
+    with runio.RunFolder(out, overwrite=overwrite, expected_bytes=1e6) as folder:
+        report = _measure(repeats, quick, scale, progress)
+        report = {"run_id": folder.id, **report}
+        write_text(folder.path("bench.json"), json.dumps(report, indent=2, allow_nan=False) + "\n")
+        write_text(folder.path("bench.md"), render_markdown(report))
+    return report
+
+
+def _measure(repeats: int, quick: bool, scale: bool, progress: bool) -> dict:
     from tqdm import tqdm
 
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise SystemExit(f"--out {out} exists and is not a directory")
-    if out.is_dir() and any(out.iterdir()) and not overwrite:
-        raise SystemExit(f"--out {out} is not empty; pass --overwrite to replace its bench files")
     cfg = dict(QUICK if quick else FULL)
     if quick:
         repeats = min(repeats, QUICK_REPEATS)
-    if repeats < 1:
-        raise SystemExit("--repeats must be >= 1")
 
     load_start = loadavg()
     methods = our_adapters() + peer_adapters()
@@ -765,6 +856,7 @@ def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = Fal
         bar.update(1)
     bar.close()
     cartesian = run_cartesian(CARTESIAN_QUICK if quick else CARTESIAN, min(repeats, 5))  # Cartesian poses (issue 12)
+    rhythmic = run_rhythmic(RHYTHMIC_QUICK if quick else RHYTHMIC, min(repeats, 5))  # rhythmic (issue 13)
 
     env = environment()
     env["loadavg_at_start"] = load_start
@@ -795,13 +887,10 @@ def run(out: Path, repeats: int = 50, quick: bool = False, overwrite: bool = Fal
         "speed_ratios": speed_ratios(results, ours),
         "scale": scale_rows,
         "cartesian": cartesian,
+        "rhythmic": rhythmic,
         "paper_table1_mse_x1e3": {str(k): v for k, v in PAPER_TABLE1_X1E3.items()},
     }
-    report = _sanitize(json.loads(json.dumps(report, default=_json_default)))
-    out.mkdir(parents=True, exist_ok=True)
-    write_text(out / "bench.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
-    write_text(out / "bench.md", render_markdown(report))
-    return report
+    return _sanitize(json.loads(json.dumps(report, default=_json_default)))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -811,17 +900,21 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(_sanitize(_scale_worker(method, p, d, n, r)), default=_json_default))
         return 0
     ap = argparse.ArgumentParser(prog="python -m experiments.bench", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", required=True, type=Path, help="output directory (must be empty or new)")
+    ap.add_argument("--out", required=True, help="output folder (new or empty, unless --overwrite)")
     ap.add_argument("--repeats", type=int, default=50, help="timed repeats per measurement (default 50)")
     ap.add_argument("--quick", action="store_true", help=f"small sizes, at most {QUICK_REPEATS} repeats")
-    ap.add_argument("--overwrite", action="store_true", help="allow a non-empty --out")
+    ap.add_argument("--overwrite", action="store_true", help="replace a non-empty --out's contents with this run's")
     ap.add_argument("--no-scale", action="store_true", help="skip the scale row")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
+    return runio.cli_main(lambda: _main(args), errors=(ExperimentError,))
+
+
+def _main(args) -> int:
     report = run(args.out, repeats=args.repeats, quick=args.quick, overwrite=args.overwrite,
                  scale=not args.no_scale, progress=not args.no_progress)
     print_table(report)
-    print(f"\nwrote {args.out / 'bench.json'} and {args.out / 'bench.md'}")
+    print(f"\nwrote bench.json, bench.md, run.json to {args.out} (run {report['run_id']})")
     return 0
 
 
