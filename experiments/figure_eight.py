@@ -6,7 +6,8 @@
    gravity-compensated arm (simulated kinesthetic teaching, recorded from the joint encoders at
    50 Hz). DMP+ learns it with the smallest N that meets eq. (10) for ``phi``; DMP gets the same N.
 2. **Adaptation.** The person redraws only the right lobe at 60 % of its size (a partial
-   demonstration on its own clock, starting and ending on the learned path). DMP+ is updated by
+   demonstration on its own clock, starting and ending on the line of the first demonstration:
+   ``partial_on_ink``). DMP+ is updated by
    Algorithm 1 (:meth:`dmpplus.DMPPlus.update`, aligned by nearest points). For comparison, DMP+
    and DMP are re-learned in batch on the whole adapted demonstration (the original with the
    segment replaced) at the same N.
@@ -166,6 +167,35 @@ def intended_partial(cfg: Config) -> tuple[np.ndarray, np.ndarray]:
     return t_own, _modified(u, cfg)
 
 
+def _nearest_on_polyline(p: np.ndarray, line: np.ndarray) -> np.ndarray:
+    """The point of the polyline ``line`` (N, 2) nearest to ``p`` (2,)."""
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    w = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0.0, 1.0)
+    q = a + w[:, None] * ab
+    return q[int(np.argmin(np.sum((q - p) ** 2, axis=1)))]
+
+
+#: fraction of the partial demonstration over which its ends are moved onto the ink
+ON_INK_BLEND = 0.15
+
+
+def partial_on_ink(t_own: np.ndarray, path: np.ndarray, ink: np.ndarray) -> np.ndarray:
+    """The partial demonstration ``path`` (P, 2) with its ends moved onto the recorded ``ink`` (N, 2).
+
+    A person correcting a drawing puts the pen down on the line that is on the paper and lifts it
+    there, not on the path they meant to draw the first time (with a slow, laggy hand the two
+    are millimetres apart on a fast eight). The offset of each end to the nearest point of the ink
+    fades out with a minimum-jerk ramp over ``ON_INK_BLEND`` of the partial's duration.
+    """
+    s = t_own / t_own[-1]
+    w0 = 1.0 - minimum_jerk_profile(np.clip(s / ON_INK_BLEND, 0.0, 1.0))
+    w1 = minimum_jerk_profile(np.clip((s - 1.0 + ON_INK_BLEND) / ON_INK_BLEND, 0.0, 1.0))
+    d0 = _nearest_on_polyline(path[0], ink) - path[0]
+    d1 = _nearest_on_polyline(path[-1], ink) - path[-1]
+    return path + w0[:, None] * d0 + w1[:, None] * d1
+
+
 # ---------------------------------------------------------------- measures
 def rms_mm(a: np.ndarray, b: np.ndarray) -> float:
     """RMS Euclidean distance between two (P, 2) paths sample by sample, in mm."""
@@ -300,6 +330,7 @@ def pipeline(robot, cfg: Config, progress: bool = False, bar=None) -> Results:
     with _Phase("adaptation", res):
         bar.set_postfix_str(f"teaching the {cfg.lobe} lobe at {cfg.lobe_scale:.0%}")
         t_own, hand_partial = intended_partial(cfg)
+        hand_partial = partial_on_ink(t_own, hand_partial, res.demo)
         res.adaptation = teach_partial(robot, hand_partial, res.demo, cfg.rate_hz, seed=cfg.seed + 1, hand=hand)
         res.partial_t, res.partial = res.adaptation.t, res.adaptation.y
         model = res.original_model
