@@ -134,7 +134,7 @@ def run_episode(seed: int, index: int, plant: str = "realistic", control: str | 
 
     Only ``timing`` depends on the machine; everything else is a function of the arguments.
     """
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     rec = {"version": STUDY_VERSION, "seed": int(seed), "index": int(index), "plant_preset": plant}
     cfg, _ = draw_episode(seed, index, plant, control)
     rec["drawn"] = _drawn(cfg)
@@ -160,6 +160,7 @@ def run_episode(seed: int, index: int, plant: str = "realistic", control: str | 
         rtf, sim_s = [], 0.0
     rec["timing"] = {
         "wall_s": time.perf_counter() - t0,
+        "cpu_s": time.process_time() - c0,
         "drawing_realtime_factor": rtf,
         "simulated_drawing_s": sim_s,
         "pid": os.getpid(),
@@ -266,6 +267,7 @@ def summarise(episodes: list[dict]) -> dict:
         "methods": methods,
         "drawing_realtime_factor": _quantiles(rtf),
         "episode_wall_s": _quantiles([r["timing"]["wall_s"] for r in episodes]),
+        "episode_cpu_s": _quantiles([r["timing"]["cpu_s"] for r in episodes if "cpu_s" in r["timing"]]),
         "claims_about": "fraction of finished episodes where the drawn-MSE ratio is within the bound: "
         + "; ".join(f"{n}: {a} <= {b:g} x {d}" for n, a, d, b in CLAIMS),
     }
