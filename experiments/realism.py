@@ -20,9 +20,8 @@ Two measurements per row:
    production (``experiments.figure_eight.pipeline``, seed ``--seed``) on that plant: each method's
    ink against the adapted demonstration and the paper's two claims.
 
-Row ``ideal`` is today's simulation itself (``Plant()``), which ``sim`` runs on a code path of its own
-(e.g. computed torque closed inside MuJoCo's step); row ``reference`` is the same physics through
-the path every other plant takes, and is the base the dominant effect is measured against.
+Row ``ideal`` is today's simulation itself (``Plant()``), which ``sim`` runs on a code path of its
+own; the dominant effect is the single effect under which a controller tracks worst.
 Two effects need another one to exist: a wrong gravity model only matters when the controller
 compensates gravity (row ``gravity_wrong_model`` = no free gravcomp + the preset's mass and
 centre-of-mass errors; compare it with ``gravity_from_model``), and the loop delay is counted
@@ -59,7 +58,6 @@ MAIN_JOB_CONTROLLER = {"servo": "impedance", "computed_torque": "computed_torque
 #: effect -> (description, fields of the realistic preset it switches on)
 EFFECTS = {
     "ideal": ("today's ideal simulation (the ideal plant's own controller path)", ()),
-    "reference": ("no effect, through the realistic plant's controller path: the base of the rows below", ()),
     "armature": ("joint armature (reflected rotor inertia)", ("armature_kg_m2",)),
     "damping": ("viscous joint damping", ("damping_n_m_s",)),
     "coulomb_friction": ("Coulomb joint friction", ("frictionloss_n_m",)),
@@ -88,8 +86,6 @@ def effect_plant(effect: str):
         return real
     if effect == "ideal":
         return Plant()
-    # any plant but Plant() itself takes sim's realistic code path (encoder reads, the loop closed at
-    # the control period, ...): "reference" is that path with the ideal world's physics
     return Plant(name=effect, **{f: getattr(real, f) for f in fields})
 
 
@@ -139,16 +135,20 @@ def pipeline_row(effect: str, controller: str, cfg: Config) -> dict:
 
 
 def dominant(rows: dict, controller: str) -> str | None:
-    """The single effect that raises ``controller``'s tracking error most above the ``reference`` row."""
-    base = rows["reference"]["tracking"].get(controller, {})
+    """The single effect (not ``ideal``, not the whole preset) under which ``controller`` tracks worst.
+
+    An effect that makes the drawing fail dominates. The ideal row is not the base: ``sim`` runs
+    the ideal plant on a code path of its own (computed torque at omega 60 draws 0.73 mm there
+    against 0.09-0.11 mm with any single effect but friction), so the rows are compared directly.
+    """
     cand = {e: r["tracking"][controller] for e, r in rows.items()
-            if e not in ("ideal", "reference", "realistic") and controller in r["tracking"]}
-    if base.get("status") != "ok" or not cand:
+            if e not in ("ideal", "realistic") and controller in r["tracking"]}
+    if not cand:
         return None
     failed = [e for e, t in cand.items() if t["status"] != "ok"]
     if failed:
         return failed[0]
-    return max(cand, key=lambda e: cand[e]["drawn_rms_mm"] - base["drawn_rms_mm"])
+    return max(cand, key=lambda e: cand[e]["drawn_rms_mm"])
 
 
 def run_ablation(effects: list[str], controllers: list[str], cfg: Config, pipeline: bool, progress: bool,
@@ -230,11 +230,11 @@ def figure(result: dict, path) -> None:
     for k, c in enumerate(controllers):
         v = [rows[e]["tracking"][c].get("drawn_rms_mm", np.nan) for e in effects]
         ax.barh(y + (k - (len(controllers) - 1) / 2) * h, v, height=h, color=f"C{k}", label=CONTROLLER_LABELS[c])
-        base = rows.get("reference", {}).get("tracking", {}).get(c, {}).get("drawn_rms_mm")
+        base = rows.get("ideal", {}).get("tracking", {}).get(c, {}).get("drawn_rms_mm")
         if base is not None:
             ax.axvline(base, color=f"C{k}", ls=":", lw=1)
     ax.set(yticks=y, yticklabels=effects, xlabel="drawn RMS against the commanded eight [mm]",
-           title="tracking: each effect alone (dotted: the reference row)")
+           title="tracking: each effect alone (dotted: the ideal plant)")
     ax.invert_yaxis()
     ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3, frameon=False)
     if has_pipe:
@@ -290,7 +290,7 @@ def _main(args) -> int:
                   "controller_settings": {c: CONTROLLERS[c] for c in controllers}, "seed": args.seed,
                   "config": {k: getattr(cfg, k) for k in ("duration_s", "width_m", "height_m", "lobe", "lobe_scale")},
                   "about": __doc__.split("\n\n")[1], "loadavg_before": load, "run_id": folder.id}
-        result["dominant"] = {c: dominant(rows, c) if "reference" in rows else None for c in controllers}
+        result["dominant"] = {c: dominant(rows, c) for c in controllers}
         text = tables(result)
         figure(result, folder.path("realism.png"))
         runio.write_text(folder.path("realism.md"), text)

@@ -19,14 +19,14 @@ def test_each_row_changes_only_its_effect(effect):
 
 
 def test_ablation_names_the_dominant_effect(tmp_path):
-    argv = ["--out", str(tmp_path), "--effects", "reference,kinematic_calibration,encoders", "--controllers", "impedance",
+    argv = ["--out", str(tmp_path), "--effects", "ideal,kinematic_calibration,encoders", "--controllers", "impedance",
             "--no-pipeline", "--quiet"]
     assert realism.main(argv) == 0
     res = json.loads((tmp_path / "realism.json").read_text())
     t = {e: r["tracking"]["impedance"] for e, r in res["effects"].items()}
     assert all(v["status"] == "ok" and v["contact_fraction"] >= 0.99 for v in t.values())
     # measured: 0.06 mm without effects, 0.49 mm with the preset's calibration errors
-    assert t["kinematic_calibration"]["drawn_rms_mm"] > 2 * t["reference"]["drawn_rms_mm"]
+    assert t["kinematic_calibration"]["drawn_rms_mm"] > 2 * t["ideal"]["drawn_rms_mm"]
     assert res["dominant"]["impedance"] == "kinematic_calibration"
     assert "kinematic_calibration" in (tmp_path / "realism.md").read_text()
     assert (tmp_path / "realism.png").stat().st_size > 10_000
