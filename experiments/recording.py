@@ -10,6 +10,8 @@ The file holds, on one timeline ``time`` (seconds on each movement's own clock):
   ``joints/q1..q7`` and the pen force ``pen_force_n``.
 - ``demos/...``: the demonstrations, rollouts and inks in the table's drawing frame (2-D).
 - ``forcing/x|y/<name>``: forcing terms as time series, one view per axis, coloured by method.
+- ``updated_window``: 1 inside the updated window, 0 outside, over the recording's whole time
+  span; the first timed data in the file, so the viewer keeps the blueprint's time selection.
 
 Each body's primitives are logged once, static, under ``<phase>/robot/<body>/<geom>``; the
 body's pose ``world_T_body`` is a ``Transform3D`` on ``<phase>/robot/<body>``, sent as
@@ -40,6 +42,9 @@ if TYPE_CHECKING:
 __all__ = ["write_recording", "recording_entities", "RecordingError", "METHOD_COLORS"]
 
 TIMELINE = "time"
+#: 1 inside the updated window, 0 outside, from the recording's first to its last time (see ``_Writer.window_first``)
+WINDOW_ENTITY = "updated_window"
+_WINDOW_RATE_HZ = 10.0
 #: method key -> RGB; other keys get colours from ``_PALETTE``
 METHOD_COLORS = {
     "dmpplus_update": (230, 120, 20),
@@ -215,6 +220,25 @@ class _Writer:
         self.rec.log(path, rr.LineStrips2D([np.asarray(xy, dtype=float)], radii=[LINE_RADIUS_M], colors=[color],
                                            labels=[label] if label else None), static=True)
 
+    def window_first(self, t_span: tuple[float, float], window_s: tuple[float, float]) -> None:
+        """The updated window as a 0/1 series over the whole recording, logged before any other timed data.
+
+        Rerun's viewer moves a blueprint's time selection that lies beyond the data loaded so far
+        back inside it while the file is still loading, keeping its length: the rhythmic window
+        52-58 s, with the 0-32 s teaching logged first, showed at 26-32 s. A series from the
+        recording's first to its last time, sent before everything else, makes the loaded range
+        cover the window from the first chunk on (and shows the window on the timeline).
+        """
+        t0, t1 = t_span
+        w0, w1 = window_s
+        grid = np.linspace(t0, t1, int(np.ceil((t1 - t0) * _WINDOW_RATE_HZ)) + 1)
+        t = np.unique(np.concatenate([grid, [w0, w1]]))
+        inside = ((t >= w0) & (t <= w1)).astype(float)
+        self.rec.log(WINDOW_ENTITY, rr.SeriesLines(names=["updated window"], colors=[(250, 210, 60)], widths=[2.0]),
+                     static=True)
+        self.rec.send_columns(WINDOW_ENTITY, indexes=[rr.TimeColumn(TIMELINE, duration=t)],
+                              columns=rr.Scalars.columns(scalars=inside))
+
     def scalars(self, path: str, t: np.ndarray, x: np.ndarray, name: str, color: tuple[int, ...],
                 width: float = 1.5) -> None:
         """A time series on ``time``: samples ``x`` (P,) at ``t`` (P,)."""
@@ -321,6 +345,7 @@ def write_recording(
     try:
         rec.save(tmp, default_blueprint=_blueprint(methods, (w0, w1), robot.world_T_table))
         w = _Writer(rec, robot)
+        w.window_first(_time_span(learning, adaptation, productions, forcing, (w0, w1)), (w0, w1))
         w.scene()
         _log_teaching(w, "learning", learning, (40, 160, 60))
         _log_teaching(w, "adaptation", adaptation, (200, 40, 120))
@@ -343,6 +368,17 @@ def write_recording(
             os.unlink(tmp)
         raise
     return out
+
+
+def _time_span(learning: "TeachingRecord", adaptation: "TeachingRecord", productions: dict[str, "DrawingResult"],
+               forcing: dict[str, tuple[np.ndarray, np.ndarray]], window_s: tuple[float, float]) -> tuple[float, float]:
+    """First and last time (s) of anything the recording puts on ``time``, the window included."""
+    ts = [np.asarray(learning.t, dtype=float), np.asarray(adaptation.t, dtype=float), np.asarray(window_s, dtype=float)]
+    for res in productions.values():
+        ts += [np.asarray(res.sim_t, dtype=float), np.asarray(res.drawn_t, dtype=float)]
+    ts += [np.asarray(ft, dtype=float) for ft, _ in forcing.values()]
+    ts = [t for t in ts if t.size]
+    return float(min(t.min() for t in ts)), float(max(t.max() for t in ts))
 
 
 def _log_teaching(w: _Writer, root: str, record: "TeachingRecord", color: tuple[int, int, int]) -> None:

@@ -198,3 +198,52 @@ def test_ten_second_experiment_is_written_fast_and_small(inputs, tmp_path):
     wall = time.perf_counter() - t0
     assert wall <= 3.0, f"writing took {wall:.2f} s"
     assert out.stat().st_size < 20e6
+
+
+def _temporal_chunks(path):
+    """(entity, times in s) of every timed chunk on ``time``, in file order."""
+    from rerun.chunk import RrdReader
+
+    out = []
+    for chunk in RrdReader(path).stream():
+        if chunk.is_static:
+            continue
+        rb = chunk.to_record_batch()
+        if "time" in rb.schema.names:
+            out.append((str(chunk.entity_path), rb.column("time").cast("int64").to_numpy() * 1e-9))
+    return out
+
+
+def test_first_timed_data_spans_the_recording_so_the_viewer_keeps_the_window(inputs, tmp_path):
+    """Rerun's viewer moves a time selection lying beyond the data loaded so far (rhythmic: 52-58 s shown at 26-32 s).
+
+    The window here (2.5-3.0 s) lies beyond the teaching (0-2 s, logged first before the fix):
+    the first timed chunk of the file must be the window series, reaching from the first to the
+    last time of the whole recording, 1 exactly inside the stored selection.
+    """
+    from rerun.chunk import RrdReader
+
+    res = inputs["productions"]["dmp_batch"]
+    t_end = 3.2
+    k = int(t_end / 0.002)
+    long_res = __import__("dataclasses").replace(
+        res, sim_t=np.arange(k) * 0.002, sim_q=_stretch(res.sim_q, k), sim_force_n=_stretch(res.sim_force_n, k))
+    window = (2.5, 3.0)
+    out = write_recording(tmp_path / "late.rrd", **dict(inputs, productions={m: long_res for m in METHODS},
+                                                        updated_window_s=window))
+    chunks = _temporal_chunks(out)
+    first_entity, first_t = chunks[0]
+    assert first_entity == "/updated_window"
+    t_all = np.concatenate([t for _, t in chunks])
+    assert first_t.min() <= t_all.min() + 1e-9 and first_t.max() >= t_all.max() - 1.0 / FRAME_RATE_HZ
+    assert first_t.max() >= t_end - 0.01 > window[1]
+    assert np.max(np.diff(first_t)) <= 0.1 + 1e-9  # dense: no gap the viewer would collapse
+    (rb,) = list(_batches(out, "/updated_window", static=False))
+    value = np.array([v[0] for v in rb.column("Scalars:scalars").to_pylist()])
+    np.testing.assert_array_equal(value, ((first_t >= window[0]) & (first_t <= window[1])).astype(float))
+    # the blueprint's selection is the stored window, in ns on the same timeline
+    reader = RrdReader(out)
+    (bp,) = reader.blueprints()
+    sel = [c.to_record_batch() for c in reader.stream(store=bp) if str(c.entity_path) == "/time_panel"]
+    (rng,) = sel[0].column("TimePanelBlueprint:time_selection").to_pylist()[0]
+    assert (rng["min"], rng["max"]) == (int(2.5e9), int(3.0e9))
