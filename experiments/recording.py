@@ -51,7 +51,10 @@ METHOD_COLORS = {
     "dmpplus_batch": (40, 110, 220),
     "dmp_batch": (120, 120, 120),
 }
-_PALETTE = [(200, 40, 120), (30, 160, 90), (150, 90, 200), (200, 170, 30)]
+#: apart from the method colours and from the demonstrations' (``DEMO_COLORS``), so an ink never wears a demo's colour
+_PALETTE = [(0, 150, 190), (190, 70, 20), (110, 80, 40), (20, 40, 130)]
+#: the 2-D view's demonstrations and the teaching phases
+DEMO_COLORS = {"original": (40, 160, 60), "adapted": (150, 60, 200), "partial": (200, 40, 120)}
 #: ink drawn this far above the table surface so it is not hidden by the sheet (m)
 INK_LIFT_M = 0.0004
 INK_RADIUS_M = 0.0008
@@ -412,11 +415,17 @@ def _log_demos(w: _Writer, demo: np.ndarray, adapted: np.ndarray, adapted_t: np.
                window_s: tuple[float, float], frame_rate_hz: float) -> None:
     """The 2-D table-frame view: demonstrations, the updated window, rollouts and inks (inks grow with time)."""
     rec = w.rec
-    for top in ("original", "adapted", "partial", "updated_window", "rollout", "ink"):
+    for top in ("original", "adapted", "partial", "labels", "updated_window", "rollout", "ink"):
         rec.log(f"demos/{top}", _FLIP_Y, static=True)
-    w.line2d("demos/original", demo, (40, 160, 60), "original")
-    w.line2d("demos/adapted", adapted, (150, 60, 200), "adapted")
-    w.line2d("demos/partial", adaptation.y, (200, 40, 120), "partial")
+    curves = {"original": np.asarray(demo, dtype=float), "adapted": np.asarray(adapted, dtype=float),
+              "partial": np.asarray(adaptation.y, dtype=float)}
+    for name, xy in curves.items():
+        w.line2d(f"demos/{name}", xy, DEMO_COLORS[name])
+    # a strip's label sits at its centre, and the three curves share one (the eight's crossing):
+    # each name goes on a point of its own curve instead, apart from the others (see label_anchors)
+    for name, p in label_anchors(curves).items():
+        rec.log(f"demos/labels/{name}", rr.Points2D([p], radii=[2 * LINE_RADIUS_M], colors=[DEMO_COLORS[name]],
+                                                     labels=[name], show_labels=True), static=True)
     inside = (adapted_t >= window_s[0]) & (adapted_t <= window_s[1])
     if inside.sum() >= 2:
         rec.log("demos/updated_window", rr.LineStrips2D([adapted[inside]], radii=[3 * LINE_RADIUS_M],
@@ -428,6 +437,44 @@ def _log_demos(w: _Writer, demo: np.ndarray, adapted: np.ndarray, adapted_t: np.
             k0, k1 = np.floor(res.drawn_t[0] * frame_rate_hz), np.ceil(res.drawn_t[-1] * frame_rate_hz)
             t_frames = np.arange(k0, k1 + 1) / frame_rate_hz
             w.growing_points(f"demos/ink/{m}", t_frames, res.drawn_t, res.drawn, colors[m], INK_RADIUS_M, 2)
+
+
+def _min_distance(a: np.ndarray, b: np.ndarray, max_points: int = 1000) -> np.ndarray:
+    """Distance from each point of ``a`` (P, 2) to the nearest of ``b`` (Q, 2), ``b`` thinned to ``max_points``."""
+    b = b[:: max(1, len(b) // max_points)]
+    out = np.empty(len(a))
+    for k in range(0, len(a), 1000):  # (1000, <=2000) distances at a time
+        out[k:k + 1000] = np.min(np.linalg.norm(a[k:k + 1000, None, :] - b[None, :, :], axis=2), axis=1)
+    return out
+
+
+def label_anchors(curves: dict[str, np.ndarray], contrast: dict[str, str] | None = None,
+                  min_gap_fraction: float = 0.1) -> dict[str, np.ndarray]:
+    """One point on each curve (P_i, 2) where its label goes, so that no two labels coincide.
+
+    A curve with a ``contrast`` curve is labelled where it is farthest from it (by default
+    ``original`` where the adapted curve left it, and ``adapted`` on the redrawn part); any other
+    curve (the partial demonstration) at its first point, where the person started. A label
+    closer than ``min_gap_fraction`` of the drawing's extent to one placed before moves to the
+    point of its curve farthest from those. Empty curves get no label.
+    """
+    contrast = {"original": "adapted", "adapted": "original"} if contrast is None else contrast
+    names = [n for n, xy in curves.items() if len(xy)]
+    if not names:
+        return {}
+    every = np.vstack([curves[n] for n in names])
+    gap = min_gap_fraction * float(np.max(np.ptp(every, axis=0)))
+    placed: dict[str, np.ndarray] = {}
+    for n in names:
+        xy = curves[n]
+        other = contrast.get(n)
+        k = int(np.argmax(_min_distance(xy, curves[other]))) if other in names else 0
+        if placed:
+            to_placed = _min_distance(xy, np.array(list(placed.values())))
+            if to_placed[k] < gap:
+                k = int(np.argmax(to_placed))
+        placed[n] = xy[k]
+    return placed
 
 
 def recording_entities(path: str | os.PathLike[str]) -> dict[str, int]:

@@ -247,3 +247,40 @@ def test_first_timed_data_spans_the_recording_so_the_viewer_keeps_the_window(inp
     sel = [c.to_record_batch() for c in reader.stream(store=bp) if str(c.entity_path) == "/time_panel"]
     (rng,) = sel[0].column("TimePanelBlueprint:time_selection").to_pylist()[0]
     assert (rng["min"], rng["max"]) == (int(2.5e9), int(3.0e9))
+
+
+def test_demo_labels_sit_apart_on_their_own_curves(recording, inputs):
+    """The strips' own labels all sat at the eight's crossing ("adapted" over "original"): one label point per curve, apart."""
+    curves = {"original": inputs["demo"], "adapted": inputs["adapted"], "partial": inputs["adaptation"].y}
+    extent = np.max(np.ptp(np.vstack(list(curves.values())), axis=0))
+    points = {}
+    for name, xy in curves.items():
+        assert not any(rb.column(c).null_count == 0 for rb in _batches(recording, f"/demos/{name}", static=True)
+                       for c in rb.schema.names if c.endswith(":labels")), f"{name}: the strip still has a label"
+        (rb,) = list(_batches(recording, f"/demos/labels/{name}", static=True))
+        assert rb.column("Points2D:labels").to_pylist() == [[name]]
+        p = np.array(rb.column("Points2D:positions").to_pylist()[0][0])
+        assert np.min(np.linalg.norm(xy - p, axis=1)) < 1e-9  # a point of its own curve
+        points[name] = p
+    names = list(points)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            assert np.linalg.norm(points[a] - points[b]) >= 0.1 * extent, (a, b)
+
+
+def test_a_method_without_its_own_colour_does_not_wear_a_demonstrations(inputs, tmp_path):
+    """The rhythmic production's ink took the palette's first colour, the partial demonstration's magenta."""
+    from experiments.recording import DEMO_COLORS
+
+    def packed(rgb):
+        return (rgb[0] << 24) | (rgb[1] << 16) | (rgb[2] << 8) | 255
+
+    drawing = inputs["productions"]["dmp_batch"]
+    prods = {"rhythmic_dmpplus": drawing, "another": drawing, "third": drawing, "fourth": drawing}
+    out = write_recording(tmp_path / "colours.rrd", **dict(inputs, productions=prods, rollouts={}))
+    demo = {packed(c) for c in DEMO_COLORS.values()}
+    inks = set()
+    for m in prods:
+        (rb,) = list(_batches(out, f"/demos/ink/{m}", static=True))
+        inks.add(rb.column("Points2D:colors").to_pylist()[0][0])
+    assert len(inks) == len(prods) and not inks & demo
