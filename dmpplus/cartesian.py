@@ -35,9 +35,9 @@ import numpy as np
 
 from . import _validation as v
 from . import quaternion as quat
-from .dynamics import phase
+from .dynamics import node_tolerance, phase
 from .errors import DMPError
-from .io import atomic_write_text, model_from_dict, model_to_dict
+from .io import MAX_FILE_BYTES, _path, atomic_write_text, model_from_dict, model_to_dict
 from .kernels import truncation_radius
 from .model import DMPPlus
 
@@ -133,6 +133,45 @@ def integrate_orientation(
     return out
 
 
+#: Cost of one step of :func:`integrate_orientation` (a Python-level loop), measured on the project's
+#: 2-core machine under load (about 2 us; taken 3x higher): the budget check of a rollout.
+_SECONDS_PER_ORIENTATION_STEP = 6e-6
+
+
+def _sample_orientation(nodes: np.ndarray, q: np.ndarray, tol: float) -> np.ndarray:
+    """Orientations at fractional node indices ``q`` ``(P,)`` of the Euler nodes ``(K, 4)``: the node
+    itself within ``tol`` of an integer, else the geodesic (slerp) between the two nodes around it."""
+    last = nodes.shape[0] - 1
+    idx = np.minimum((q + 0.5).astype(np.int64), last)
+    on = np.abs(q - idx) <= tol
+    out = nodes[idx].copy()
+    if not np.all(on):
+        off = np.flatnonzero(~on)
+        k = np.minimum(np.floor(q[off]).astype(np.int64), last - 1)
+        u = np.clip(q[off] - k, 0.0, 1.0)
+        out[off] = quat.normalize(quat.slerp(nodes[k], nodes[k + 1], u))
+    return out
+
+
+def _require_within_half_turn(q: np.ndarray, goal: np.ndarray, t: np.ndarray, name: str) -> None:
+    """Refuse continuous orientations ``q`` ``(P, 4)`` that are more than pi from ``goal`` at some sample.
+
+    The error ``2 log(g * q̄)`` is the shortest rotation (Ude et al. 2014, eq. (19)): where a
+    demonstration turns through more than pi from its goal, it jumps from ``+pi`` to ``-pi`` about the
+    axis and so do the targets, which no smooth forcing term follows (measured: a 200 or 270 degree
+    turn reproduced 3.1 rad off at N = 20). With continuous quaternions that is exactly ``q . g < 0``.
+    """
+    d = q @ goal
+    if np.any(d < 0.0):
+        k = int(np.argmax(d < 0.0))
+        angle = float(quat.angle_between(goal, q[k]))
+        raise DMPError(
+            f"{name} turns more than pi (180 degrees) away from its final orientation: at t = {t[k]:.6g} s it is "
+            f"{np.degrees(2 * np.pi - angle):.1f} degrees from it along the demonstrated way (the quaternion DMP's error "
+            "is the shortest rotation, so such a movement cannot be learned); split it into movements of less than half a turn"
+        )
+
+
 class CartesianDMPPlus:
     """Position and orientation movement primitive with truncated kernels and local biases (DMP+).
 
@@ -214,12 +253,14 @@ class CartesianDMPPlus:
         return new
 
     # ------------------------------------------------------------------ learning
+    @v.keyword_checked
     def fit(self, t, poses) -> "CartesianDMPPlus":
         """Learn from poses ``(P, 7)`` on a uniform grid ``t`` ``(P,)``; sign flips of the quaternions are removed."""
         t = v.time_vector(t)
         pos, q = _poses(poses, t.shape[0], "poses")
         dt = v.require_uniform(t)
         q = quat.make_continuous(q)
+        _require_within_half_turn(q, q[-1], t, "the demonstration")
         self.position.fit(t, pos)
         rot = self._rot
         duration = float(t[-1] - t[0])
@@ -239,14 +280,35 @@ class CartesianDMPPlus:
 
     # ------------------------------------------------------------------ reproduction
     def _orientation(self, t, tau, q0, g, eta0, moved_goal: bool) -> np.ndarray:
+        """Orientations at times ``t`` (``t[0]`` the start) of a playback over ``tau`` s, ``(P, 4)``.
+
+        As the position (issue 9), the quaternion DMP steps on the model's own nodes, the training
+        step ``dt`` scaled with the playback (``h = dt * tau / T``), not on the output grid, so every
+        grid samples one movement. Between nodes ``k`` and ``k + 1`` the orientation is the Euler
+        step's own geodesic, ``exp(u * log(q[k+1] q̄[k])) q[k]`` (``u`` the fraction of the step; the
+        exponential-map step of Ude et al. (2014), eq. (18), at constant angular velocity), and a
+        time on a node returns the node bit for bit.
+        """
         rot = self._rot
         s = rot._state
-        x = phase(t - t[0], tau, rot.alpha_x)
+        a = s["dt"] / s["duration"]  # normalised step, as the position's nodes
+        h = a * tau
+        q = (t - t[0]) / h
+        q_last = float(q[-1])
+        tol = node_tolerance(q_last, max(abs(float(t[0])), abs(float(t[-1]))) + abs(float(t[0])), h)
+        on_node = abs(q_last - round(q_last)) <= tol
+        n_nodes = max((int(round(q_last)) + 1) if on_node else (int(np.floor(q_last)) + 2), 2)
+        seconds = n_nodes * _SECONDS_PER_ORIENTATION_STEP
+        v.check_budget(n_nodes * 8.0 * 12, f"an orientation rollout of {n_nodes} Euler nodes",
+                       "a shorter time span or a longer duration", seconds)
+        x = phase(np.arange(n_nodes - 1) * s["dt"], s["duration"], rot.alpha_x)  # the training grid's phases
         f = rot._forcing(x, s)
         attractor = self._q.get("q_attractor") if not moved_goal else None
         during = x >= rot.phase_end * (1.0 - 1e-9)
-        return integrate_orientation(f, q0, eta0, g, np.diff(t) / tau, rot.alpha_z, rot.beta_z, attractor, during)
+        nodes = integrate_orientation(f, q0, eta0, g, np.full(n_nodes - 1, a), rot.alpha_z, rot.beta_z, attractor, during)
+        return _sample_orientation(nodes, q, tol)
 
+    @v.keyword_checked
     def rollout(self, t=None, *, start=None, goal=None, duration=None) -> np.ndarray:
         """Reproduce poses ``(P, 7)`` with unit quaternions.
 
@@ -278,6 +340,7 @@ class CartesianDMPPlus:
         return np.hstack([pos, q])
 
     # ------------------------------------------------------------------ Algorithm 1
+    @v.keyword_checked
     def update(self, t_seg, poses_seg, *, clock: str = "movement", blend: float = 0.02, ridge: float = 0.0,
                **position_options) -> "CartesianDMPPlus":
         """Algorithm 1 on poses: re-learn only the kernels whose windows meet the segment (both parts).
@@ -318,6 +381,8 @@ class CartesianDMPPlus:
         z = repro.copy()
         z[k_l : k_m + 1] = self._splice(repro[k_l : k_m + 1], grid[k_l : k_m + 1], t_seg, q_seg, blend, at_start, at_end)
         z = quat.make_continuous(z)
+        attractor = self._q.get("q_attractor", self._q["q_goal"])
+        _require_within_half_turn(z, attractor if attractor @ z[-1] >= 0.0 else -attractor, grid, "the updated movement")
 
         x_grid = phase(np.arange(n) * dt, tau, rot.alpha_x)
         centers, widths = s["centers"], s["widths"]
@@ -378,39 +443,86 @@ class CartesianDMPPlus:
             "quaternions": {k: val.tolist() for k, val in self._q.items()},
         }
 
+    @v.keyword_checked
     def save(self, path) -> None:
         """Versioned JSON, written atomically; a round trip is bit-identical."""
         atomic_write_text(path, json.dumps(self.to_dict(), allow_nan=False))
 
     @classmethod
+    @v.keyword_checked
     def load(cls, path) -> "CartesianDMPPlus":
-        path = Path(path)
+        """Read a file written by :meth:`save`, checked field by field (as :mod:`dmpplus.io` checks its parts)."""
+        path = _path(path, "load a CartesianDMPPlus model")
         if not path.is_file():
             raise DMPError(f"no model file at {path}")
         try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except (UnicodeDecodeError, ValueError) as exc:
-            raise DMPError(f"{path} is not a readable CartesianDMPPlus file (invalid JSON: {exc})") from None
-        if not isinstance(data, dict) or data.get("format") != FORMAT:
-            raise DMPError(f"{path} is not a CartesianDMPPlus file (expected format {FORMAT!r})")
-        if data.get("version") != VERSION:
-            raise DMPError(f"{path} has CartesianDMPPlus format version {data.get('version')!r}; this dmpplus reads {VERSION}")
+            size = path.stat().st_size
+            if size > MAX_FILE_BYTES:
+                raise DMPError(f"{path} is {size / 2**20:.0f} MiB; a dmpplus model file is at most {MAX_FILE_BYTES >> 20} MiB")
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise DMPError(f"cannot read {path}: {exc.strerror or exc}") from None
+        except UnicodeDecodeError as exc:
+            raise DMPError(f"{path} is not a readable CartesianDMPPlus file (not UTF-8 text: {exc})") from None
         try:
-            position = model_from_dict(data["position"], f"{path} (position)", DMPPlus)
-            rot = model_from_dict(data["orientation"], f"{path} (orientation)", DMPPlus)
-            qs = {k: np.asarray(val, dtype=float) for k, val in data["quaternions"].items()}
-        except (KeyError, TypeError, AttributeError) as exc:
-            raise DMPError(f"{path} is a corrupted CartesianDMPPlus file: {type(exc).__name__}: {exc}") from None
-        if set(qs) - {"q_start", "q_goal", "q_attractor"} or not {"q_start", "q_goal"} <= set(qs):
-            raise DMPError(f"{path} is a corrupted CartesianDMPPlus file: quaternion keys {sorted(qs)}")
-        for k, q in qs.items():
-            if q.shape != (4,) or not np.all(np.isfinite(q)) or abs(np.linalg.norm(q) - 1.0) > 1e-9:
-                raise DMPError(f"{path} is a corrupted CartesianDMPPlus file: {k} is not a unit quaternion")
-        if rot.weights.shape[1] != 3 or position.weights.shape[1] != 3 or rot.n_kernels != position.n_kernels:
-            raise DMPError(f"{path} is a corrupted CartesianDMPPlus file: parts of different shapes")
+            data = json.loads(text, parse_constant=_no_constants)
+        except ValueError as exc:
+            raise DMPError(f"{path} is not a readable CartesianDMPPlus file (invalid JSON: {exc})") from None
+        except RecursionError:
+            raise DMPError(f"{path} is not a CartesianDMPPlus file (JSON nested too deeply)") from None
+        return cls.from_dict(data, str(path))
+
+    @classmethod
+    def from_dict(cls, data, source: str = "the data") -> "CartesianDMPPlus":
+        """The model of :meth:`to_dict`'s plain data; anything :meth:`to_dict` could not have written is refused."""
+        def bad(why: str):
+            raise DMPError(f"{source} is a corrupted CartesianDMPPlus file: {why}")
+
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            raise DMPError(f"{source} is not a CartesianDMPPlus file (expected a JSON object with format {FORMAT!r})")
+        version = data.get("version")
+        if type(version) is not int or version != VERSION:
+            raise DMPError(f"{source} has CartesianDMPPlus format version {version!r}; this dmpplus reads {VERSION} (an integer)")
+        fields = {"format", "version", "position", "orientation", "quaternions"}
+        if set(data) != fields:
+            bad(f"expected exactly the fields {sorted(fields)}; got {sorted(data)}")
+        position = model_from_dict(data["position"], f"{source} (position)", DMPPlus)
+        rot = model_from_dict(data["orientation"], f"{source} (orientation)", DMPPlus)
+        raw = data["quaternions"]
+        if not isinstance(raw, dict) or set(raw) - {"q_start", "q_goal", "q_attractor"} or not {"q_start", "q_goal"} <= set(raw):
+            bad(f"'quaternions' must be an object with q_start, q_goal (and optionally q_attractor); got {raw!r:.80}")
+        qs = {}
+        for k, q in raw.items():
+            if not (isinstance(q, list) and len(q) == 4 and all(type(c) in (int, float) for c in q)):
+                bad(f"{k} must be a list of 4 numbers; got {q!r:.80}")
+            qs[k] = np.asarray(q, dtype=float)
+            if not np.all(np.isfinite(qs[k])) or abs(np.linalg.norm(qs[k]) - 1.0) > 1e-9:
+                bad(f"{k} is not a unit quaternion")
+        if position.get_params() != rot.get_params():
+            bad("the position and orientation parts have different parameters (they share one kernel layout)")
+        ps, rs = position._state, rot._state
+        if rs["weights"].shape[1] != 3 or ps["weights"].shape[1] != 3 or ps["one_dim"] or rs["one_dim"]:
+            bad("both parts must be three-dimensional")
+        for k in ("t0", "dt", "duration", "n_samples"):
+            if ps[k] != rs[k]:
+                bad(f"the parts disagree on {k!r} ({ps[k]!r} and {rs[k]!r})")
+        for k in ("centers", "widths"):
+            if not np.array_equal(ps[k], rs[k]):
+                bad(f"the parts disagree on {k!r}")
+        for k in ("start", "goal"):
+            if np.any(rs[k] != 0.0):
+                bad(f"the orientation part's {k!r} must be zero (it is unused)")
+        for k in ("updated_kernels", "goal_velocity", "spring_offset"):
+            a, b = ps.get(k), rs.get(k)
+            if k == "updated_kernels" and not ((a is None and b is None) or (a is not None and b is not None and np.array_equal(a, b))):
+                bad("the parts disagree on 'updated_kernels'")
         model = cls(**position.get_params())
         model.position, model._rot, model._q = position, rot, qs
         return model
+
+
+def _no_constants(name: str):
+    raise ValueError(f"{name} is not allowed in a model file")
 
 
 @dataclass(frozen=True)
@@ -429,6 +541,7 @@ def orientation_mse(q_ref: np.ndarray, q: np.ndarray) -> float:
     return float(np.mean(quat.angle_between(q_ref, q) ** 2))
 
 
+@v.keyword_checked
 def select_n_kernels_cartesian(t, poses, phi: float, phi_rad2: float, *, n_max: int = 100, n_min: int = 2,
                                **options) -> CartesianSelection:
     """Eq. (10) for poses: the smallest N whose position MSE < ``phi`` and orientation MSE < ``phi_rad2``.
