@@ -50,14 +50,19 @@ class _Obstacle(CouplingTerm):
 
     def distance(self, y) -> np.ndarray:
         """Distance from ``y`` (``(D,)`` or ``(P, D)``) to the obstacle's surface (negative inside)."""
-        y = np.asarray(y, dtype=float)
+        y = v.finite_array(y, "y")
+        if y.ndim not in (1, 2) or y.shape[-1] != self.n_dims:
+            raise DMPError(f"y must be a {self.n_dims}-D point (or (P, {self.n_dims}) points); got shape {y.shape}")
         return np.linalg.norm(y - self.center, axis=-1) - self.radius
 
-    def _check(self, y, yd):
+    def _check(self, y, yd) -> tuple[np.ndarray, np.ndarray]:
+        """The state ``(y, yd)`` as finite float arrays of this obstacle's dimension, or :class:`DMPError`."""
+        y, yd = v.finite_array(y, "y (position)"), v.finite_array(yd, "yd (velocity)")
         if y.shape != (self.n_dims,) or yd.shape != (self.n_dims,):
             raise DMPError(
                 f"{type(self).__name__} is a {self.n_dims}-D obstacle; got a state of shape {y.shape} / {yd.shape}"
             )
+        return y, yd
 
 
 class SteeringObstacle(_Obstacle):
@@ -72,6 +77,7 @@ class SteeringObstacle(_Obstacle):
 
     level = "acceleration"
 
+    @v.keyword_checked
     def __init__(self, center, *, gamma: float = 1000.0, beta: float = 20.0 / np.pi, decay: float = 0.0) -> None:
         super().__init__(center, 0.0)
         self.gamma = v.nonnegative_float(gamma, "gamma")
@@ -79,8 +85,7 @@ class SteeringObstacle(_Obstacle):
         self.decay = v.nonnegative_float(decay, "decay")
 
     def __call__(self, y, yd):
-        y, yd = np.asarray(y, dtype=float), np.asarray(yd, dtype=float)
-        self._check(y, yd)
+        y, yd = self._check(y, yd)
         diff = self.center - y
         nd, nv = np.linalg.norm(diff), np.linalg.norm(yd)
         if nd < _TINY or nv < _TINY:
@@ -115,6 +120,7 @@ class PotentialFieldObstacle(_Obstacle):
 
     level = "acceleration"
 
+    @v.keyword_checked
     def __init__(self, center, radius: float = 0.0, *, lam: float = 1.0, beta: float = 2.0,
                  influence: float | None = None) -> None:
         super().__init__(center, radius)
@@ -125,8 +131,7 @@ class PotentialFieldObstacle(_Obstacle):
         self.influence = None if influence is None else v.positive_float(influence, "influence")
 
     def __call__(self, y, yd):
-        y, yd = np.asarray(y, dtype=float), np.asarray(yd, dtype=float)
-        self._check(y, yd)
+        y, yd = self._check(y, yd)
         r = y - self.center
         d = np.linalg.norm(r)
         nv = np.linalg.norm(yd)
@@ -166,6 +171,7 @@ class ModulationObstacle(_Obstacle):
 
     level = "velocity"
 
+    @v.keyword_checked
     def __init__(self, center, radius: float, *, margin: float = 0.0, rho: float = 1.0) -> None:
         super().__init__(center, radius)
         if self.radius <= 0.0:
@@ -179,8 +185,7 @@ class ModulationObstacle(_Obstacle):
         return self.radius + self.margin
 
     def __call__(self, y, yd):
-        y, yd = np.asarray(y, dtype=float), np.asarray(yd, dtype=float)
-        self._check(y, yd)
+        y, yd = self._check(y, yd)
         r = y - self.center
         d = np.linalg.norm(r)
         if d <= self.boundary * (1.0 + 1e-12):
@@ -206,7 +211,14 @@ def _least_aligned_axis(u: np.ndarray) -> np.ndarray:
 def _as_terms(coupling, n_dims: int) -> list[CouplingTerm]:
     if coupling is None:
         return []
-    terms = [coupling] if isinstance(coupling, CouplingTerm) or callable(coupling) else list(coupling)
+    if isinstance(coupling, CouplingTerm) or callable(coupling):
+        terms = [coupling]
+    elif isinstance(coupling, (list, tuple)):
+        terms = list(coupling)
+    else:
+        raise DMPError(
+            f"coupling must be a CouplingTerm, a callable (y, yd) -> (D,) or a list of them; got {coupling!r:.80}"
+        )
     for term in terms:
         if not callable(term):
             raise DMPError(f"a coupling term must be a CouplingTerm or a callable (y, yd) -> (D,); got {term!r}")
@@ -223,10 +235,14 @@ def evaluate(terms: Sequence[CouplingTerm], y: np.ndarray, yd: np.ndarray) -> tu
     acc = np.zeros_like(y)
     vel = np.zeros_like(y)
     for term in terms:
-        c = np.asarray(term(y, yd), dtype=float)
-        if c.shape != y.shape or not np.all(np.isfinite(c)):
+        out = term(y, yd)  # a user term's own exception is its own bug: it propagates unchanged
+        try:
+            c = v.finite_array(out, "its result")
+        except DMPError as exc:
+            raise DMPError(f"coupling term {type(term).__name__} returned {out!r:.80}: {exc}; expected {y.shape[0]} finite numbers (real, not complex)") from None
+        if c.shape != y.shape:
             raise DMPError(
-                f"coupling term {type(term).__name__} returned {c!r}; expected {y.shape[0]} finite numbers"
+                f"coupling term {type(term).__name__} returned shape {c.shape}; expected {y.shape[0]} finite numbers"
             )
         if getattr(term, "level", "acceleration") == "velocity":
             vel += c
@@ -294,7 +310,9 @@ def closed_loop_rollout(model, coupling, t=None, *, start=None, goal=None, durat
 
 def clearance(path, obstacle: _Obstacle) -> float:
     """Smallest distance from the samples of ``path`` ``(P, D)`` to the obstacle's surface (negative: inside)."""
+    if not isinstance(obstacle, _Obstacle):
+        raise DMPError(f"obstacle must be one of dmpplus.coupling's obstacles; got {obstacle!r:.80}")
     path = v.finite_array(path, "path")
-    if path.ndim != 2 or path.shape[1] != obstacle.n_dims:
-        raise DMPError(f"path must be (P, {obstacle.n_dims}); got shape {path.shape}")
+    if path.ndim != 2 or path.shape[1] != obstacle.n_dims or path.shape[0] < 1:
+        raise DMPError(f"path must be (P, {obstacle.n_dims}) with P >= 1; got shape {path.shape}")
     return float(np.min(obstacle.distance(path)))

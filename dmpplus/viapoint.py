@@ -46,6 +46,7 @@ def _reproduction(model) -> np.ndarray:
     return y[:, None] if y.ndim == 1 else y
 
 
+@v.keyword_checked
 def via_point(model, t_s, y_s, *, ridge: float = DEFAULT_RIDGE):
     """The model that passes through ``y_s`` at ``t_s``, re-learning only the kernels active there.
 
@@ -77,6 +78,14 @@ def via_point(model, t_s, y_s, *, ridge: float = DEFAULT_RIDGE):
         )
     if np.unique(t_s).size != t_s.size:
         raise DMPError(f"via-point times must be distinct; got {t_s.tolist()}")
+    gaps = np.diff(np.sort(rel))
+    if gaps.size and gaps.min() < dt * (1.0 - 1e-9):
+        # between two Euler nodes the path is their interpolant: two points inside one step can be met
+        # only by throwing the whole movement about (measured: 16 m of change for 1 cm in 0.1 ms)
+        raise DMPError(
+            f"via-points must be at least one model step (dt = {dt:.6g} s) apart; the closest two are "
+            f"{gaps.min():.6g} s apart. Merge them or space them out"
+        )
 
     # the kernels whose windows contain a via-point's phase
     x_s = model.phase(rel)

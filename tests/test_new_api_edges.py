@@ -131,3 +131,87 @@ def test_cartesian_round_trip_of_an_updated_model_is_bit_identical(tmp_path, car
     assert np.array_equal(back.rollout(), new.rollout())
     assert np.array_equal(back.rollout(grid, duration=1.0), new.rollout(grid, duration=1.0))
     assert np.array_equal(back.updated_kernels, new.updated_kernels)
+
+
+# ---------------------------------------------------------------------------- coupling, via-points, parameters
+from dmpplus.coupling import ModulationObstacle, PotentialFieldObstacle, SteeringObstacle, clearance  # noqa: E402
+from dmpplus.parameters import kernels_active_between, parameter_indices  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def eight():
+    t = np.linspace(0.0, 10.0, 501)
+    y = figure_eight(t)
+    return t, y, DMPPlus(20).fit(t, y)
+
+
+@pytest.mark.parametrize("call", [
+    lambda m, y: m.rollout(coupling=5),  # was TypeError: 'int' object is not iterable
+    lambda m, y: m.rollout(coupling=lambda p, v: "ab"),  # was ValueError
+    lambda m, y: m.rollout(coupling=lambda p, v: np.array([1e-3j, 0.0])),  # was accepted, imaginary part dropped
+    lambda m, y: m.rollout(coupling=lambda p, v: np.zeros(3)),
+    lambda m, y: SteeringObstacle([0.0, 0.0], foo=1),  # was TypeError
+    lambda m, y: ModulationObstacle([0.0, 0.0]),  # was TypeError (radius missing)
+    lambda m, y: SteeringObstacle([0.0, 0.0])([np.nan, 1.0], [1.0, 0.0]),  # was a NaN result
+    lambda m, y: SteeringObstacle([0.0, 0.0])("ab", [1.0, 0.0]),  # was ValueError
+    lambda m, y: ModulationObstacle([0.0, 0.0], 0.1).distance([0.0, 0.0, 0.0]),  # was a broadcast ValueError
+    lambda m, y: ModulationObstacle([0.0, 0.0], 0.1).distance([np.nan, 0.0]),  # was NaN
+    lambda m, y: clearance(np.zeros((0, 2)), ModulationObstacle([0.0, 0.0], 0.1)),  # was ValueError
+    lambda m, y: clearance(y, None),  # was AttributeError
+    lambda m, y: m.via_point(3.0, [0.0, 0.0], foo=1),  # was TypeError
+])
+def test_coupling_and_via_point_misuse_is_a_dmp_error(eight, call):
+    _, y, m = eight
+    with pytest.raises(DMPError):
+        call(m, y)
+
+
+def test_modulation_keeps_the_margin_on_any_grid(eight):
+    t, y, m = eight
+    ob = ModulationObstacle(y[150], 0.015, margin=0.003)  # an obstacle on the learned path
+    fine = m.rollout(coupling=ob)
+    assert clearance(fine, ob) >= 0.003
+    coarse = m.rollout(np.linspace(0.0, 10.0, 51), coupling=ob)
+    assert np.max(np.abs(coarse - fine[::10])) < 1e-12
+    field = PotentialFieldObstacle(y[150], 0.015, lam=0.001)
+    assert clearance(m.rollout(coupling=field), field) > 0.0
+
+
+def test_via_points_within_one_step_are_refused(eight):
+    _, _, m = eight
+    # was met exactly by changing the movement elsewhere by 16 m
+    with pytest.raises(DMPError, match="at least one model step"):
+        m.via_point([3.0, 3.0001], [[0.0, 0.0], [0.01, 0.0]])
+    new = m.via_point([3.0, 3.02], [[0.0, 0.0], [0.01, 0.0]])
+    at = new.rollout(np.array([0.0, 3.0, 3.02]), duration=10.0)[1:]
+    assert np.max(np.abs(at - [[0.0, 0.0], [0.01, 0.0]])) < 1e-12
+
+
+@pytest.mark.parametrize("when", [0.0, -1.0, 10.5])
+def test_via_point_at_the_start_or_outside_is_refused(eight, when):
+    with pytest.raises(DMPError, match="via-point times"):
+        eight[2].via_point(when, [0.0, 0.0])
+
+
+def test_via_point_at_the_end_passes_through(eight):
+    _, _, m = eight
+    new = m.via_point(10.0, [0.01, 0.0])
+    assert np.max(np.abs(new.rollout()[-1] - [0.01, 0.0])) < 1e-12
+
+
+def test_kernels_active_in_a_window_leave_the_movement_before_their_windows_unchanged(eight):
+    t, _, m = eight
+    ks = kernels_active_between(m, 5.0, 6.0)
+    vec = m.parameters
+    vec[parameter_indices(m, ks)] += 0.1
+    changed = np.abs(m.with_parameters(vec).rollout() - m.rollout()).max(axis=1) > 0
+    x_first = min(float(np.max(m.centers[ks] + m.theta[ks])), 1.0)
+    t_first = -np.log(x_first) / m.alpha_x * m.duration  # where the earliest of their windows opens
+    assert not np.any(changed[t < t_first - 0.02])
+    assert np.any(changed)
+
+
+@pytest.mark.parametrize("vec", [np.zeros(79), np.zeros((1, 80)), np.full(80, np.nan), np.zeros(80, complex), np.ones(80, bool), "a"])
+def test_parameter_vectors_of_the_wrong_kind_are_refused(eight, vec):
+    with pytest.raises(DMPError, match="vec"):
+        eight[2].with_parameters(vec)
