@@ -49,6 +49,18 @@ class Config:
     #: an evaluation count is reported when the best cost falls below this (m^2)
     target_cost: float = 5e-5
 
+    @property
+    def n_searches(self) -> int:
+        """CMA-ES runs of one study: two arms x initial step sizes x seeds."""
+        return 2 * len(self.sigmas) * len(self.seeds)
+
+
+#: Wall time of one cost evaluation (a parameter vector, a DMP+ rollout of the 501-sample eight, N = 30):
+#: measured 2.1-3.1 ms (5 repeats of 200, one thread) at a load average of 11-15 on 2 cores; rounded up.
+SECONDS_PER_EVALUATION = 3e-3
+#: Default limit on a run's estimated wall time (s); --max-time-s raises it.
+MAX_TIME_S = 3600.0
+
 
 def task(cfg: Config):
     """The learned model, its reproduction and the cost function ``cost(model) -> float``."""
@@ -213,6 +225,8 @@ def main(argv=None) -> int:
     p.add_argument("--out", required=True, help="output folder (new or empty, unless --overwrite)")
     p.add_argument("--overwrite", action="store_true", help="replace a non-empty --out's contents once the run succeeded")
     p.add_argument("--budget", type=int, default=Config.budget, help="cost evaluations per search (default %(default)s)")
+    p.add_argument("--max-time-s", type=float, default=MAX_TIME_S,
+                   help="refuse a run whose estimated wall time is above this (s, default %(default)g)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     return runio.cli_main(lambda: _main(args), errors=(ExperimentError,))
@@ -226,6 +240,9 @@ def _main(args) -> int:
     if args.budget < 50:
         raise ExperimentError(f"--budget must be >= 50 cost evaluations; got {args.budget}")
     cfg = Config(budget=args.budget)
+    # before any work: the searches' evaluations (plus the exact optimum's one rollout per parameter)
+    evaluations = cfg.n_searches * cfg.budget + 2 * 4 * cfg.n_kernels
+    runio.check_limit("wall time", evaluations * SECONDS_PER_EVALUATION, args.max_time_s, unit="s", flag="--max-time-s")
     with runio.RunFolder(args.out, overwrite=args.overwrite, expected_bytes=2e6) as folder:
         res = run(cfg, progress=not args.quiet)
         metrics = metrics_of(res)

@@ -429,11 +429,30 @@ def summary(metrics: dict) -> str:
     return "\n".join(lines)
 
 
-#: Estimated size of a run's outputs (measured: 12 MB with the 10.5 MB recording, 1.4 MB without), with room to spare.
+#: Estimated size of a run's outputs for the default 5 + 3 periods (measured: 12 MB with the 10.5 MB
+#: recording, 1.4 MB without), with room to spare; scaled with the number of periods drawn.
 OUTPUT_BYTES = {True: 30e6, False: 5e6}
 
 
+def estimate(cfg: Config) -> dict[str, float]:
+    """Simulated seconds, peak memory and output bytes of a run, before any work.
+
+    Simulated: the teaching (``ramp_s`` + ``teach_passes`` periods), the partial demonstration
+    (0.6 of a period, ``partial_slowdown`` slower) and the drawing of ``n_before + n_after`` periods
+    plus ``runout_s`` (with the pen plan's fixed phases, :func:`sim.draw.estimate`); the drawing's
+    memory per simulated second is :data:`sim.draw.MEMORY_BYTES_PER_SIM_S`.
+    """
+    from sim.draw import estimate as draw_estimate
+
+    periods = cfg.n_before + cfg.n_after
+    drawing = draw_estimate(int(np.ceil((periods * cfg.period_s + cfg.runout_s) * cfg.rate_hz)) + 1, cfg.rate_hz)
+    teaching_s = cfg.ramp_s + cfg.teach_passes * cfg.period_s + 0.6 * cfg.period_s * cfg.partial_slowdown
+    return {"sim_s": drawing["sim_s"] + teaching_s, "memory_bytes": drawing["memory_bytes"],
+            "output_bytes": OUTPUT_BYTES[cfg.record] * max(1.0, periods / 8)}
+
+
 def main(argv=None) -> int:
+    from sim.draw import add_limit_flags
     from sim.plant import PLANT_PRESETS
 
     p = argparse.ArgumentParser(prog="python -m experiments.rhythmic", description=__doc__.splitlines()[0])
@@ -449,6 +468,7 @@ def main(argv=None) -> int:
     p.add_argument("--plant", choices=PLANT_PRESETS, default=Config.plant, help="simulated arm (default %(default)s)")
     p.add_argument("--no-recording", action="store_true", help="skip the Rerun recording")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_limit_flags(p)
     args = p.parse_args(argv)
     return runio.cli_main(lambda: _main(args), errors=(ExperimentError,))
 
@@ -459,13 +479,25 @@ def _main(args) -> int:
         raise ExperimentError(f"--seed must be >= 0; got {args.seed}")
     if args.periods[0] < 2 or args.periods[1] < 1:
         raise ExperimentError(f"--periods needs BEFORE >= 2 and AFTER >= 1; got {list(args.periods)}")
-    if args.kernels < 3:
-        raise ExperimentError(f"--kernels must be >= 3; got {args.kernels}")
+    per_period = int(round(Config.period_s * Config.rate_hz))
+    if not 3 <= args.kernels <= per_period:
+        # more kernels than samples in one period leaves kernels without data (DMPWarning) and, far
+        # beyond, a basis that does not fit in memory (1e8 kernels asked the library for 744 GiB)
+        raise ExperimentError(f"--kernels must be in [3, {per_period}] (at most the {per_period} samples of one "
+                              f"taught period); got {args.kernels}")
     cfg = Config(seed=args.seed, n_before=args.periods[0], n_after=args.periods[1], n_kernels=args.kernels,
                  control=args.control, plant=args.plant, record=not args.no_recording)
+    from sim.draw import default_memory_limit_gb
+
+    est = estimate(cfg)
+    runio.check_limit("simulated time", est["sim_s"], args.max_sim_s, unit="s", flag="--max-sim-s")
+    if args.max_memory_gb is not None and not args.max_memory_gb > 0:
+        raise ExperimentError(f"--max-memory-gb must be a positive number of GB; got {args.max_memory_gb:g}")
+    limit_gb = default_memory_limit_gb() if args.max_memory_gb is None else args.max_memory_gb
+    runio.check_limit("memory", est["memory_bytes"], limit_gb * 1e9, unit="bytes", flag="--max-memory-gb")
     res = None
     try:
-        with runio.RunFolder(args.out, overwrite=args.overwrite, expected_bytes=OUTPUT_BYTES[cfg.record]) as folder:
+        with runio.RunFolder(args.out, overwrite=args.overwrite, expected_bytes=est["output_bytes"]) as folder:
             res = run(cfg, progress=not args.quiet)
             with _Phase("outputs", res):
                 metrics = write_outputs(res, folder.dir, t0, run_id=folder.id)

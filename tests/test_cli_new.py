@@ -1,0 +1,119 @@
+"""The newer command lines (coupling, blackbox, scaling, rhythmic) as a user meets them, through the command line.
+
+Refusals are checked before any work (one line, exit 2, no folder left); a run writes the set the
+README names, with the run id in its metrics; a second run on a busy folder is refused; Ctrl-C
+leaves nothing. Kept small: every subprocess pays the interpreter's start (seconds under load).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from test_cli_experiments import ENV, ROOT, cli, one_line_error
+from test_cli_runio import assert_complete_set
+
+
+def _in_process(capsys, monkeypatch, module: str, *argv) -> str:
+    """``module.main(argv)`` in this process (no interpreter start): the one stderr line of a refusal.
+
+    The module's ``run`` (its work) fails the test if it is reached: a refusal comes before any work,
+    and a regression fails at once instead of running the days the arguments ask for.
+    """
+    import importlib
+
+    mod = importlib.import_module(module)
+
+    def no_work(*a, **k):
+        raise AssertionError(f"{module} started its work with {argv}")
+
+    monkeypatch.setattr(mod, "run", no_work)
+    code = mod.main([str(a) for a in argv])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    return lines[0]
+
+
+@pytest.mark.parametrize("module, argv, message", [
+    # 1e11 evaluations ran for hours (and np.full of the unused budget could not be allocated)
+    ("experiments.blackbox", ["--budget", "99999999999"], "error: this run would need 5.4e+09 s (62500.0 days) of "
+     "wall time; the limit is 3.6e+03 s (1.0 h) (raise it with --max-time-s if you mean it)"),
+    ("experiments.blackbox", ["--budget", "1500", "--max-time-s", "10"], "of wall time; the limit is 10 s"),
+    ("experiments.blackbox", ["--max-time-s", "nan"], "error: --max-time-s must be a positive number; got nan"),
+    ("experiments.blackbox", ["--budget", "0"], "error: --budget must be >= 50 cost evaluations; got 0"),
+    # 2e5 periods of 10 s were accepted and taught/drawn for days
+    ("experiments.rhythmic", ["--periods", "100000", "100000"], "error: this run would need 2e+06 s (23.1 days) of "
+     "simulated time; the limit is 3.6e+03 s (1.0 h) (raise it with --max-sim-s if you mean it)"),
+    ("experiments.rhythmic", ["--periods", "300", "100"], "4.04e+03 s (1.1 h) of simulated time"),
+    # 1e8 kernels: a 744 GiB allocation after the teaching
+    ("experiments.rhythmic", ["--kernels", "100000000"],
+     "error: --kernels must be in [3, 500] (at most the 500 samples of one taught period); got 100000000"),
+    ("experiments.rhythmic", ["--kernels", "2"], "error: --kernels must be in [3, 500]"),
+    ("experiments.rhythmic", ["--max-memory-gb", "-1"], "error: --max-memory-gb must be a positive number of GB; got -1"),
+    ("experiments.rhythmic", ["--max-sim-s", "nan"], "error: --max-sim-s must be a positive number; got nan"),
+    ("experiments.rhythmic", ["--periods", "1", "1"], "error: --periods needs BEFORE >= 2 and AFTER >= 1"),
+    ("experiments.rhythmic", ["--seed", "-1"], "error: --seed must be >= 0; got -1"),
+    ("experiments.coupling", ["--margin-mm", "nan"], "error: --margin-mm must be in [0, 20]; got nan"),
+    ("experiments.coupling", ["--margin-mm", "-1"], "error: --margin-mm must be in [0, 20]; got -1.0"),
+    ("experiments.scaling", [], None),  # --out "" below
+])
+def test_bad_values_are_refused_before_any_work(tmp_path, capsys, monkeypatch, module, argv, message):
+    out = tmp_path / "o"
+    t0 = time.perf_counter()
+    if message is None:
+        assert _in_process(capsys, monkeypatch, module, "--out", "") == "error: --out is empty; expected a folder path such as out/run1"
+        return
+    err = _in_process(capsys, monkeypatch, module, "--out", out, *argv)
+    assert err.startswith(message) or message in err, err
+    assert not out.exists() and time.perf_counter() - t0 < 10
+
+
+def test_scaling_writes_the_readme_set_and_overwrite_replaces_it(tmp_path):
+    out = tmp_path / "o"
+    p = cli("experiments.scaling", "--out", out, timeout=120)
+    assert p.returncode == 0, p.stderr
+    first = assert_complete_set(out)
+    assert set(first["files"]) == {"scaling.png", "metrics.json"}  # README: "writes scaling.png and metrics.json"
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["run_id"] == first["run_id"]
+    rms = metrics["one_d_rms_over_amplitude"]
+    assert rms["amplitude"]["other side"] < 2e-4 and rms["none"]["other side"] > 1.0  # the README's 1.8e-4 and 1.6
+    p = cli("experiments.scaling", "--out", out, "--overwrite", timeout=120)
+    assert p.returncode == 0, p.stderr
+    second = assert_complete_set(out)
+    assert second["run_id"] != first["run_id"]
+    assert json.loads((out / "metrics.json").read_text())["run_id"] == second["run_id"]
+
+
+def test_blackbox_busy_folder_is_refused_and_ctrl_c_leaves_nothing(tmp_path):
+    out = tmp_path / "o"
+    proc = subprocess.Popen([sys.executable, "-m", "experiments.blackbox", "--out", str(out), "--quiet"],
+                            cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.time() + 120
+        while not list(out.glob(".runio-stage-*")):  # the folder is locked and the searches run
+            assert time.time() < deadline and proc.poll() is None, proc.communicate()
+            time.sleep(0.05)
+        err = one_line_error(cli("experiments.blackbox", "--out", out, "--budget", "50", "--quiet"))
+        assert err.startswith(f"error: --out {out} is in use by another run (pid {proc.pid}") and "run_id" in err, err
+        time.sleep(0.5)
+        t0 = time.perf_counter()
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    assert stderr.strip().splitlines()[-1] == "interrupted; nothing written"
+    assert time.perf_counter() - t0 < 10
+    assert not out.exists()  # the run made the folder and leaves nothing behind
