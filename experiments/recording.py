@@ -257,13 +257,17 @@ def _joint_colors() -> list[tuple[int, int, int]]:
     return [tuple(int(255 * c) for c in cmap(j)[:3]) for j in range(7)]
 
 
-def _blueprint(methods: list[str], window_s: tuple[float, float], world_T_table: np.ndarray) -> rrb.Blueprint:
+def _blueprint(methods: list[str], window_s: tuple[float, float], world_T_table: np.ndarray,
+               t_span: tuple[float, float]) -> rrb.Blueprint:
     """Default layout: per-phase 3-D tabs on the left; 2-D demos, joints, force and forcing on the right.
 
     The 3-D and 2-D views show data from the start up to the time cursor, so ink logged as
     new points per frame accumulates; the time panel opens on ``time`` with the updated
-    window selected.
+    window selected. The time series open on the whole span ``t_span`` (s): left to itself the
+    viewer showed the last ~30 s of the 82-s rhythmic run next to 30 s of empty axis.
     """
+    whole = rrb.TimeAxis(view_range=rrb.TimeRange(start=rrb.TimeRangeBoundary.absolute(seconds=t_span[0]),
+                                                  end=rrb.TimeRangeBoundary.absolute(seconds=t_span[1])))
     accumulate = rrb.VisibleTimeRange(TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
                                       end=rrb.TimeRangeBoundary.cursor_relative())
     table = world_T_table[:3, 3]
@@ -275,7 +279,8 @@ def _blueprint(methods: list[str], window_s: tuple[float, float], world_T_table:
                           time_ranges=accumulate, eye_controls=eye)
         for p in phases
     ]
-    joints = [rrb.TimeSeriesView(name=f"joints {m} (rad)", origin=f"production/{m}/joints") for m in methods]
+    joints = [rrb.TimeSeriesView(name=f"joints {m} (rad)", origin=f"production/{m}/joints", axis_x=whole)
+              for m in methods]
     window = AbsoluteTimeRange(min=int(round(window_s[0] * 1e9)), max=int(round(window_s[1] * 1e9)))
     return rrb.Blueprint(
         rrb.Horizontal(
@@ -285,10 +290,10 @@ def _blueprint(methods: list[str], window_s: tuple[float, float], world_T_table:
                                   time_ranges=accumulate),
                 rrb.Tabs(*joints),
                 rrb.TimeSeriesView(name="pen force (N)", origin="production",
-                                   contents=[f"+ /production/{m}/pen_force_n" for m in methods]),
+                                   contents=[f"+ /production/{m}/pen_force_n" for m in methods], axis_x=whole),
                 rrb.Tabs(
-                    rrb.TimeSeriesView(name="forcing term x", origin="forcing/x"),
-                    rrb.TimeSeriesView(name="forcing term y", origin="forcing/y"),
+                    rrb.TimeSeriesView(name="forcing term x", origin="forcing/x", axis_x=whole),
+                    rrb.TimeSeriesView(name="forcing term y", origin="forcing/y", axis_x=whole),
                 ),
                 row_shares=[3, 2, 2, 2],
             ),
@@ -346,9 +351,10 @@ def write_recording(
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
     os.close(fd)
     try:
-        rec.save(tmp, default_blueprint=_blueprint(methods, (w0, w1), robot.world_T_table))
+        t_span = _time_span(learning, adaptation, productions, forcing, (w0, w1))
+        rec.save(tmp, default_blueprint=_blueprint(methods, (w0, w1), robot.world_T_table, t_span))
         w = _Writer(rec, robot)
-        w.window_first(_time_span(learning, adaptation, productions, forcing, (w0, w1)), (w0, w1))
+        w.window_first(t_span, (w0, w1))
         w.scene()
         _log_teaching(w, "learning", learning, (40, 160, 60))
         _log_teaching(w, "adaptation", adaptation, (200, 40, 120))
@@ -357,9 +363,12 @@ def write_recording(
             _log_production(w, m, productions[m], colors[m], frame_rate_hz, jcolors)
         _log_demos(w, demo, adapted, adapted_t, adaptation, rollouts, productions, colors, (w0, w1), frame_rate_hz)
         for i, (name, (ft, f)) in enumerate(forcing.items()):
-            shade = colors.get(name, (30, 30, 30) if "target" in name else _PALETTE[i % len(_PALETTE)])
+            # targets (eq. 7 from encoder data: tremor differentiated twice) thin and light, so the learned terms show
+            target = "target" in name
+            shade = colors.get(name, (165, 165, 165) if target else _PALETTE[i % len(_PALETTE)])
             for k, axis in enumerate("xy"):
-                w.scalars(f"forcing/{axis}/{name}", ft, np.asarray(f)[:, k], f"{name} {axis}", shade)
+                w.scalars(f"forcing/{axis}/{name}", ft, np.asarray(f)[:, k], f"{name} {axis}", shade,
+                          width=0.75 if target else 1.5)
         rec.flush()
         rec.disconnect()
         umask = os.umask(0)

@@ -284,3 +284,20 @@ def test_a_method_without_its_own_colour_does_not_wear_a_demonstrations(inputs, 
         (rb,) = list(_batches(out, f"/demos/ink/{m}", static=True))
         inks.add(rb.column("Points2D:colors").to_pylist()[0][0])
     assert len(inks) == len(prods) and not inks & demo
+
+
+def test_time_series_views_open_on_the_whole_recording(recording):
+    """Left to itself the viewer showed the last ~30 s of the 82-s rhythmic run beside 30 s of empty axis."""
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(recording)
+    (bp,) = reader.blueprints()
+    ranges = []
+    for chunk in reader.stream(store=bp):
+        rb = chunk.to_record_batch()
+        if "TimeAxis:view_range" in rb.schema.names:
+            ranges += [v[0] for v in rb.column("TimeAxis:view_range").to_pylist()]
+    assert len(ranges) == len(METHODS) + 3  # joints per method, pen force, forcing x and y
+    t_all = np.concatenate([t for _, t in _temporal_chunks(recording)])
+    for r in ranges:
+        assert r["start"] * 1e-9 <= t_all.min() + 1e-9 and r["end"] * 1e-9 >= t_all.max() - 1.0 / FRAME_RATE_HZ
