@@ -203,7 +203,7 @@ def figure(res: dict, metrics: dict, out) -> None:
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title("the searched movements")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False)
     fig.tight_layout()
     save_figure(fig, out / "blackbox.png")
 

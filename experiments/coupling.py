@@ -185,7 +185,8 @@ def figure(res: dict, metrics: dict, out) -> None:
     ax.set_xlabel("x (m, table frame)")
     ax.set_ylabel("y (m)")
     ax.set_title("the eight drawn around a no-ink zone")
-    ax.legend(fontsize=7, loc="lower right")
+    ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(5))
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
 
     ax = fig.add_subplot(1, 3, 2)
     edge = res["edge"]

@@ -71,7 +71,6 @@ def figure(res: dict, out) -> None:
         ax.set_xlabel("t (s)")
         if j == 0:
             ax.set_ylabel("y: sin(5t)")
-            ax.legend(fontsize=7)
         ax = axes[1, j]
         ax.plot(res["y2"][:, 0], res["y2"][:, 1], color="k", lw=2, label="demonstration (x returns to 0)")
         for k, y in res["two_d"][mode].items():
@@ -83,9 +82,11 @@ def figure(res: dict, out) -> None:
         ax.set_xlabel("x")
         if j == 0:
             ax.set_ylabel("y")
-            ax.legend(fontsize=6.5, loc="lower left")
     fig.suptitle("Goal generalisation: the same DMP+ (N = 20) played to new goals", fontsize=11)
     fig.tight_layout()
+    for row in range(2):  # one legend per row, right of the row (inside, it hid curves)
+        axes[row, -1].legend(*axes[row, 0].get_legend_handles_labels(), fontsize=7, loc="upper left",
+                             bbox_to_anchor=(1.03, 1.0), frameon=False)
     save_figure(fig, out / "scaling.png")
 
 

@@ -1,0 +1,114 @@
+"""What a person sees in the figures: no legend hides data, no bar length measured on a log axis.
+
+Each experiment runs with small settings; its figures are caught at ``save_figure`` and
+inspected after drawing: the display box of every legend inside an axes must not contain
+any plotted point of that axes (lines sampled densely, scatter points as they are).
+"""
+
+import numpy as np
+import pytest
+
+matplotlib = pytest.importorskip("matplotlib")
+matplotlib.use("Agg")
+
+
+def _catch(monkeypatch, module):
+    figs = []
+    real = module.save_figure
+
+    def keep(fig, path, *a, **k):
+        fig.canvas.draw()
+        figs.append((str(path), fig, legend_overlaps(fig), log_bars(fig)))
+        real(fig, path, *a, **k)
+
+    monkeypatch.setattr(module, "save_figure", keep)
+    return figs
+
+
+def _display_points(ax):
+    """Display coordinates (K, 2) of what ``ax`` plots: line vertices (with the segments between them sampled) and scatter points."""
+    pts = []
+    for line in ax.get_lines():
+        if line.get_label() == "_nolegend_" and not len(line.get_xdata()):
+            continue
+        xy = np.column_stack([np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)])
+        xy = xy[np.all(np.isfinite(xy), axis=1)]
+        if len(xy) < 1:
+            continue
+        d = line.get_transform().transform(xy)
+        if len(d) > 1:  # 4 points per segment: a segment crossing a legend between two vertices counts
+            f = np.linspace(0.0, 1.0, 4, endpoint=False)
+            d = np.vstack([(d[:-1, None, :] + f[None, :, None] * (d[1:] - d[:-1])[:, None, :]).reshape(-1, 2), d[-1:]])
+        pts.append(d)
+    for coll in ax.collections:
+        offs = np.asarray(coll.get_offsets(), float)
+        if offs.ndim == 2 and len(offs) and offs.shape[1] == 2:
+            pts.append(coll.get_offset_transform().transform(offs))
+    return np.vstack(pts) if pts else np.empty((0, 2))
+
+
+def legend_overlaps(fig):
+    """[(axes title, number of plotted points under its legend)] for legends inside their axes that hide data."""
+    bad = []
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        leg = ax.get_legend()
+        if leg is None or ax.name == "3d":
+            continue
+        box = leg.get_window_extent(renderer)
+        axbox = ax.get_window_extent(renderer)
+        if box.x1 <= axbox.x0 or box.x0 >= axbox.x1 or box.y1 <= axbox.y0 or box.y0 >= axbox.y1:
+            continue  # outside the axes
+        p = _display_points(ax)
+        p = p[(p[:, 0] >= axbox.x0) & (p[:, 0] <= axbox.x1) & (p[:, 1] >= axbox.y0) & (p[:, 1] <= axbox.y1)]
+        inside = (p[:, 0] > box.x0) & (p[:, 0] < box.x1) & (p[:, 1] > box.y0) & (p[:, 1] < box.y1)
+        if inside.any():
+            bad.append((ax.get_title(), int(inside.sum())))
+    return bad
+
+
+def log_bars(fig):
+    """Titles of axes drawing bars whose length runs along a log axis (the length then depends on the axis limit)."""
+    from matplotlib.patches import Rectangle
+
+    bad = []
+    for ax in fig.axes:
+        bars = [p for p in ax.patches if isinstance(p, Rectangle) and p.get_width() and p.get_height()]
+        if not bars:
+            continue
+        horizontal = np.median([abs(b.get_width()) for b in bars]) > 0 and all(b.get_x() == bars[0].get_x() for b in bars)
+        scale = ax.get_xscale() if horizontal else ax.get_yscale()
+        if scale == "log" and horizontal:
+            bad.append(ax.get_title())
+    return bad
+
+
+def _assert_clean(figs):
+    assert figs
+    for path, _, overlaps, logbars in figs:
+        assert not overlaps, f"{path}: legend over data in {overlaps}"
+        assert not logbars, f"{path}: bars on a log axis in {logbars}"
+
+
+def test_scaling_figure(monkeypatch, tmp_path):
+    from experiments import scaling
+
+    figs = _catch(monkeypatch, scaling)
+    assert scaling.main(["--out", str(tmp_path / "s")]) == 0
+    _assert_clean(figs)
+
+
+def test_coupling_figure(monkeypatch, tmp_path):
+    from experiments import coupling
+
+    figs = _catch(monkeypatch, coupling)
+    assert coupling.main(["--out", str(tmp_path / "c"), "--no-recording", "--quiet"]) == 0
+    _assert_clean(figs)
+
+
+def test_blackbox_figure(monkeypatch, tmp_path):
+    from experiments import blackbox
+
+    figs = _catch(monkeypatch, blackbox)
+    assert blackbox.main(["--out", str(tmp_path / "b"), "--budget", "50", "--quiet"]) == 0
+    _assert_clean(figs)
