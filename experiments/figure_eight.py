@@ -444,7 +444,7 @@ def figures(res: Results, metrics: dict, out: Path) -> None:
     a.axvspan(seg[0], seg[-1], color="0.85", zorder=0, label="modified segment")
     a.set(xlabel="t [s] (movement clock)", ylabel="ink error [mm]", yscale="log",
           title="distance of the ink to the adapted demonstration, sample by sample")
-    a.legend(fontsize=8, ncol=2)
+    a.legend(fontsize=8, ncol=4, loc="upper center", bbox_to_anchor=(0.5, -0.16), frameon=False)
     for k, axis in enumerate("xy"):
         a = fig.add_subplot(gs[1, 2 + k])
         a.plot(res.demo_t, mm * res.adapted[:, k], color="0.75", lw=4, label="adapted")
@@ -452,7 +452,7 @@ def figures(res: Results, metrics: dict, out: Path) -> None:
             a.plot(res.demo_t, mm * res.rollouts[name][:, k], color=col[name], lw=1, label=LABELS[name])
         a.axvspan(seg[0], seg[-1], color="0.92", zorder=0)
         a.set(xlabel="t [s]", ylabel=f"{axis} [mm]", title=f"commanded {axis}(t)")
-        a.legend(fontsize=7)
+        a.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)  # inside, it hid x(t)
     fig.suptitle(
         f"Fig. 5: production — N = {metrics['n_kernels']}, the update re-learned {len(metrics['updated_kernels'])} kernels "
         f"({metrics['segment_fraction']:.0%} of the movement modified)"

@@ -507,8 +507,8 @@ def figure(path, res: dict, repros: dict) -> None:
     ax.plot(*rep["y_mod"][rep["mask"]].T, "k", lw=1.5, label="modified segment")
     for name, (col, ls, lab) in styles.items():
         ax.plot(*rep[name].T, color=col, ls=ls, lw=1.2, label=lab)
-    ax.set(title="a: figure eight, N = 30, 25 % segment inside", xlabel="x", ylabel="y", aspect="equal")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.set(title="a: figure eight, N = 30, 25 % segment inside", xlabel="x [m]", ylabel="y [m]", aspect="equal")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)  # inside, it hid the left lobe
 
     ax = fig.add_subplot(gs[0, 1])
     for j, loc in enumerate(LOCATIONS):

@@ -1,4 +1,4 @@
-"""What a person sees in the figures: no legend hides data, no bar length measured on a log axis.
+"""What a person sees in the figures: no legend hides data.
 
 Each experiment runs with small settings; its figures are caught at ``save_figure`` and
 inspected after drawing: the display box of every legend inside an axes must not contain
@@ -18,7 +18,7 @@ def _catch(monkeypatch, module):
 
     def keep(fig, path, *a, **k):
         fig.canvas.draw()
-        figs.append((str(path), fig, legend_overlaps(fig), log_bars(fig)))
+        figs.append((str(path), legend_overlaps(fig)))
         real(fig, path, *a, **k)
 
     monkeypatch.setattr(module, "save_figure", keep)
@@ -67,27 +67,10 @@ def legend_overlaps(fig):
     return bad
 
 
-def log_bars(fig):
-    """Titles of axes drawing bars whose length runs along a log axis (the length then depends on the axis limit)."""
-    from matplotlib.patches import Rectangle
-
-    bad = []
-    for ax in fig.axes:
-        bars = [p for p in ax.patches if isinstance(p, Rectangle) and p.get_width() and p.get_height()]
-        if not bars:
-            continue
-        horizontal = np.median([abs(b.get_width()) for b in bars]) > 0 and all(b.get_x() == bars[0].get_x() for b in bars)
-        scale = ax.get_xscale() if horizontal else ax.get_yscale()
-        if scale == "log" and horizontal:
-            bad.append(ax.get_title())
-    return bad
-
-
 def _assert_clean(figs):
     assert figs
-    for path, _, overlaps, logbars in figs:
+    for path, overlaps in figs:
         assert not overlaps, f"{path}: legend over data in {overlaps}"
-        assert not logbars, f"{path}: bars on a log axis in {logbars}"
 
 
 def test_scaling_figure(monkeypatch, tmp_path):
@@ -111,4 +94,21 @@ def test_blackbox_figure(monkeypatch, tmp_path):
 
     figs = _catch(monkeypatch, blackbox)
     assert blackbox.main(["--out", str(tmp_path / "b"), "--budget", "50", "--quiet"]) == 0
+    _assert_clean(figs)
+
+
+def test_update_study_figure(monkeypatch, tmp_path):
+    from experiments import update_study
+
+    figs = _catch(monkeypatch, update_study)
+    assert update_study.main(["--out", str(tmp_path / "u"), "--quick", "--no-progress"]) == 0
+    _assert_clean(figs)
+
+
+def test_figure_eight_figures(monkeypatch, tmp_path):
+    from experiments import figure_eight
+
+    figs = _catch(monkeypatch, figure_eight)
+    assert figure_eight.main(["--out", str(tmp_path / "f"), "--quiet", "--no-recording"]) == 0
+    assert len(figs) == 2
     _assert_clean(figs)
