@@ -196,6 +196,7 @@ class _RhythmicPrimitive:
     default_width: ClassVar[float] = 1.0
     _has_bias: ClassVar[bool] = False
 
+    @v.keyword_checked
     def __init__(
         self,
         n_kernels: int = 20,
@@ -207,13 +208,20 @@ class _RhythmicPrimitive:
         beta_z: float | None = None,
     ) -> None:
         self._n_kernels_config = v.kernel_count(n_kernels)
+        if self._n_kernels_config > v.MAX_KERNELS:
+            raise DMPError(
+                f"n_kernels = {self._n_kernels_config} is more than any fit can support within the "
+                f"{v.TIME_BUDGET:.0f} s budget; use n_kernels <= {v.MAX_KERNELS}"
+            )
         self.width = v.positive_float(self.default_width if width is None else width, "width (S of eq. 11)")
-        if fit not in FIT_MODES:
+        if not isinstance(fit, str) or fit not in FIT_MODES:
             raise DMPError(f"fit must be one of {FIT_MODES}; got {fit!r}")
         self.fit_mode = fit
         self.ridge = v.nonnegative_float(ridge, "ridge")
         self.alpha_z = v.positive_float(alpha_z, "alpha_z")
         self.beta_z = v.positive_float(self.alpha_z / 4.0 if beta_z is None else beta_z, "beta_z")
+        if not (np.isfinite(self.alpha_z * self.beta_z) and max_step(self.alpha_z, self.beta_z) > 0.0):
+            raise DMPError(f"alpha_z * beta_z = {self.alpha_z:g} * {self.beta_z:g} is too large for any Euler step; use smaller gains")
         self._state: dict[str, Any] | None = None
 
     # ------------------------------------------------------------------ parameters
@@ -316,6 +324,7 @@ class _RhythmicPrimitive:
             )
 
     # ------------------------------------------------------------------ learning
+    @v.keyword_checked
     def fit(self, t, y, *, period=None):
         """Learn from one or several periods: ``t`` ``(P,)`` s on a uniform grid, ``y`` ``(P,)`` or ``(P, D)``.
 
@@ -335,6 +344,10 @@ class _RhythmicPrimitive:
                 "a rhythmic fit needs at least one whole period"
             )
         self._check_step(TWO_PI * dt / T, int(round(T / dt)))
+        n_bytes, seconds = v.fit_cost(t.shape[0], self._n_kernels_config, y2.shape[1],
+                                      (2 if self._has_bias else 1) * self._n_kernels_config if self.fit_mode == "global" else None)
+        v.check_budget(n_bytes, f"a fit of {self._n_kernels_config} kernels to {t.shape[0]} samples",
+                       "fewer kernels or fewer samples", seconds)
         anchor = 0.5 * (y2.min(axis=0) + y2.max(axis=0))
         tau = T / TWO_PI
         f, z0 = forcing_targets(y2, dt, tau, anchor, self.alpha_z, self.beta_z)
@@ -354,6 +367,7 @@ class _RhythmicPrimitive:
         }
         return self
 
+    @v.keyword_checked
     def forcing_targets(self, t, y, *, period=None) -> tuple[np.ndarray, np.ndarray]:
         """Phase (wrapped to ``[0, 2 pi)``) and eq. (7) targets as :meth:`fit` learns them, ``(P-2,)`` and ``(P-2, D)``.
 
@@ -375,12 +389,14 @@ class _RhythmicPrimitive:
             raise DMPError(f"{name} must have {d} dimension(s), like the demonstration; got {y2.shape[1]}")
 
     # ------------------------------------------------------------------ evaluation
+    @v.keyword_checked
     def phase(self, t) -> np.ndarray:
         """Phase ``phi = 2 pi (t - t0) / T`` wrapped to ``[0, 2 pi)`` at times ``t`` (s, on the demonstration's clock)."""
         s = self._require_fitted("phase")
         t = v.finite_array(t, "t")
         return np.mod(TWO_PI * (t - s["t0"]) / s["period"], TWO_PI)
 
+    @v.keyword_checked
     def forcing_term(self, phi) -> np.ndarray:
         """The learned forcing term at phases ``phi`` ``(P,)`` rad: ``(P, D)`` (``(P,)`` if fitted 1-D)."""
         s = self._require_fitted("forcing_term")
@@ -423,6 +439,7 @@ class _RhythmicPrimitive:
             return g.reshape(n, d)
         raise DMPError(f"offset must be a point of {d} dimension(s) or one per time, shape ({n}, {d}); got shape {g.shape}")
 
+    @v.keyword_checked
     def rollout(
         self,
         t=None,
@@ -467,7 +484,10 @@ class _RhythmicPrimitive:
                 t = self.training_times
             else:
                 n = v.positive_float(n_periods, "n_periods")
-                t = s["t0"] + np.arange(int(round(n * s["period"] / s["dt"])) + 1) * s["dt"]
+                count = round(n * s["period"] / s["dt"]) + 1
+                v.check_budget(count * 8.0 * (4 + 4 * s["weights"].shape[1]), f"a rollout of {n:g} periods ({count:.0f} samples)",
+                               "fewer periods")
+                t = s["t0"] + np.arange(int(count)) * s["dt"]
         t = v.time_vector(t, min_samples=2)
         if isinstance(phase0, bool) or not isinstance(phase0, numbers.Real) or not np.isfinite(phase0):
             raise DMPError(f"phase0 must be a finite number (rad); got {phase0!r}")
@@ -503,8 +523,11 @@ class _RhythmicPrimitive:
         f += (self.alpha_z * self.beta_z) * (g_n[: n_nodes - 2] - g_n[0])
         nodes = integrate(f, y0, z0, g_n[0].copy(), a, self.alpha_z, self.beta_z, n_nodes)
         y = sample_nodes(nodes, q)
+        if not np.all(np.isfinite(y)):
+            raise DMPError("the reproduction overflowed (non-finite); use an amplitude, offset or start of the demonstration's scale")
         return y[:, 0] if s["one_dim"] else y
 
+    @v.keyword_checked
     def stepper(self, *, amplitude: float = 1.0, offset=None, period=None, start=None, start_velocity=None,
                 phase0: float = 0.0) -> "RhythmicStepper":
         """A closed-loop integrator: one Euler step at a time, with a coupling term and live modulation."""
@@ -527,11 +550,13 @@ class _RhythmicPrimitive:
             state["updated_kernels"] = np.asarray(s["updated_kernels"]).tolist()
         return {"format": FORMAT, "version": VERSION, "kind": self.kind, "params": self._hyper(), "state": state}
 
+    @v.keyword_checked
     def save(self, path) -> None:
         """Write the model to ``path`` as versioned JSON (atomic; a round trip is bit-identical)."""
         atomic_write_text(path, json.dumps(self.to_dict(), allow_nan=False))
 
     @classmethod
+    @v.keyword_checked
     def load(cls, path):
         """Read a model written by :meth:`save`; refuses files of another kind."""
         return load_model(Path(path), expected=cls)
@@ -539,6 +564,12 @@ class _RhythmicPrimitive:
 
 _R_ARRAYS = ("weights", "biases", "anchor", "start", "z0")
 _R_SCALARS = {"period": float, "t0": float, "dt": float, "n_samples": int, "one_dim": bool}
+
+
+#: Cost of one Euler step of :class:`RhythmicStepper` (one forcing evaluation in Python), measured on the
+#: project's 2-core machine under load (0.16 ms per step at the training dt, N = 20, load average ~6): the
+#: budget of one call to ``step``.
+_SECONDS_PER_STEPPER_STEP = 1.6e-4
 
 
 class RhythmicStepper:
@@ -572,6 +603,7 @@ class RhythmicStepper:
         """Current velocity ``dy/dt`` in units/s (``z / tau``)."""
         return self.z * TWO_PI / self.period
 
+    @v.keyword_checked
     def step(self, dt: float, coupling=None, *, amplitude=None, offset=None, period=None) -> np.ndarray:
         dt = v.positive_float(dt, "dt")
         d = self.y.shape[0]
@@ -584,12 +616,18 @@ class RhythmicStepper:
             self.anchor = v.point(offset, d, "offset")
         a = TWO_PI * dt / self.period
         # steps larger than the model's own phase step are split evenly (Euler stays on its nodes)
-        n_sub = max(1, int(np.ceil(a / self._node_step * (1.0 - 1e-12))))
+        subs = np.ceil(a / self._node_step * (1.0 - 1e-12))
+        v.check_budget(0.0, f"a step of {dt:g} s ({subs:.3g} Euler steps of the model)", "shorter steps",
+                       subs * _SECONDS_PER_STEPPER_STEP)
+        n_sub = max(1, int(subs))
         h = a / n_sub
-        for _ in range(n_sub):
-            f = self._model._forcing(np.array([self.phase]), self._s)[0] * self.amplitude
-            self.y, self.z = euler_step(self.y, self.z, f, self.anchor, h, self._model.alpha_z, self._model.beta_z, c)
-            self.phi += h
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below
+            for _ in range(n_sub):
+                f = self._model._forcing(np.array([self.phase]), self._s)[0] * self.amplitude
+                self.y, self.z = euler_step(self.y, self.z, f, self.anchor, h, self._model.alpha_z, self._model.beta_z, c)
+                self.phi += h
+        if not (np.all(np.isfinite(self.y)) and np.all(np.isfinite(self.z))):
+            raise DMPError("the stepper's state overflowed (non-finite); use a coupling, amplitude or start of the demonstration's scale")
         self.t += dt
         return self.y.copy()
 
@@ -740,6 +778,7 @@ class RhythmicDMPPlus(_RhythmicPrimitive):
         return theta[:k], theta[k:]
 
     # ------------------------------------------------------------------ Algorithm 1 on the circle
+    @v.keyword_checked
     def limit_cycle(self, n_samples: int | None = None, *, settle_periods: int = 3) -> tuple[np.ndarray, np.ndarray]:
         """One period of the learned steady oscillation: phases ``(M,)`` in ``[0, 2 pi)`` and positions ``(M, D)``.
 
@@ -748,12 +787,16 @@ class RhythmicDMPPlus(_RhythmicPrimitive):
         """
         s = self._require_fitted("limit_cycle")
         m = int(round(s["period"] / s["dt"])) if n_samples is None else v.kernel_count(n_samples, "n_samples", 4)
+        settle_periods = v.kernel_count(settle_periods, "settle_periods", 0)
+        v.check_budget(((settle_periods + 1) * m + 1) * 8.0 * (4 + 4 * s["weights"].shape[1]),
+                       f"a limit cycle after {settle_periods} settling periods", "fewer settle_periods")
         dt = s["period"] / m
         t = np.arange((settle_periods + 1) * m + 1) * dt
         y = self.rollout(t, period=s["period"])
         y = y.reshape(len(t), -1)
         return TWO_PI * np.arange(m) / m, y[settle_periods * m : (settle_periods + 1) * m].copy()
 
+    @v.keyword_checked
     def align(self, t_seg, y_seg) -> np.ndarray:
         """Phases (rad, unwrapped, increasing) on the movement for a segment recorded on its own clock.
 
@@ -783,6 +826,7 @@ class RhythmicDMPPlus(_RhythmicPrimitive):
         # samples where the pen stood still share a phase; keep the phases strictly increasing
         return out + 1e-12 * (phase_of_k[-1] - phase_of_k[0]) * np.arange(out.shape[0]) / out.shape[0]
 
+    @v.keyword_checked
     def update(self, t_seg, y_seg, *, clock: str = "movement", blend: float = 0.02) -> "RhythmicDMPPlus":
         """Algorithm 1 on the circle: a partial demonstration re-learns only the kernels whose windows it touches.
 
@@ -863,7 +907,18 @@ class RhythmicDMPPlus(_RhythmicPrimitive):
 
 
 # ---------------------------------------------------------------------------- loading
+def _json_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _json_int(x) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool)
+
+
 def _from_dict(data: dict, source: str, expected=None):
+    """The model of :meth:`_RhythmicPrimitive.to_dict`'s data, checked field by field: exact fields, JSON types
+    with no coercion (``"20"``, ``20.0`` or ``true`` where an integer belongs are refused), shapes, finite
+    values, the kernel count and the Euler step limit. Anything ``save`` could not have written is refused."""
     kinds = {"RhythmicDMP": RhythmicDMP, "RhythmicDMPPlus": RhythmicDMPPlus}
     kind = data["kind"]
     cls = kinds[kind]
@@ -873,25 +928,63 @@ def _from_dict(data: dict, source: str, expected=None):
     def bad(why: str):
         raise DMPError(f"{source} is a corrupted {kind} model file: {why}")
 
+    top = {"format", "version", "kind", "params", "state"}
+    if set(data) != top:
+        bad(f"expected exactly the fields {sorted(top)}; got {sorted(data)}")
+    params, raw = data["params"], data["state"]
+    if not isinstance(params, dict) or not isinstance(raw, dict):
+        bad("'params' and 'state' must be JSON objects")
+    want = cls(2).get_params()
+    if set(params) != set(want):
+        bad(f"'params' must have exactly the fields {sorted(want)}; got {sorted(params)}")
+    for k, val in params.items():
+        ok = _json_int(val) if k == "n_kernels" else isinstance(val, str) if k == "fit" else _json_number(val)
+        if not ok:
+            bad(f"params[{k!r}] = {val!r} must be {'an integer' if k == 'n_kernels' else 'a string' if k == 'fit' else 'a number'}")
     try:
-        model = cls(**data["params"])
-        raw = data["state"]
-        state: dict[str, Any] = {k: (None if raw[k] is None else np.asarray(raw[k], dtype=float)) for k in _R_ARRAYS}
-        state.update({k: typ(raw[k]) for k, typ in _R_SCALARS.items()})
-        state["updated_kernels"] = None if raw.get("updated_kernels") is None else np.asarray(raw["updated_kernels"], dtype=np.int64)
-    except (KeyError, TypeError, ValueError, AttributeError) as exc:
-        raise DMPError(f"{source} is a corrupted {kind} model file: {type(exc).__name__}: {exc}") from None
-    for k in ("weights", "anchor", "start", "z0"):
-        if state[k] is None:
-            bad(f"{k!r} is missing")
-    if cls._has_bias and state["biases"] is None:
-        bad("'biases' is missing")
+        model = cls(**params)
+    except DMPError as exc:
+        bad(f"bad parameters: {exc}")
+    fields = set(_R_ARRAYS) | set(_R_SCALARS)
+    if not fields <= set(raw) or set(raw) - fields - {"updated_kernels"}:
+        bad(f"'state' must have exactly the fields {sorted(fields)} (and optionally 'updated_kernels'); got {sorted(raw)}")
+    state: dict[str, Any] = {}
     for k in _R_ARRAYS:
-        if state[k] is not None and not np.all(np.isfinite(state[k])):
+        val = raw[k]
+        if val is None:
+            if k != "biases" or cls._has_bias:
+                bad(f"{k!r} is missing")
+            state[k] = None
+            continue
+        if k == "biases" and not cls._has_bias:
+            bad(f"a {kind} has no 'biases'")
+        depth2 = k in ("weights", "biases")
+        rows = val if depth2 else [val]
+        if not isinstance(val, list) or not all(isinstance(r, list) for r in rows) or len({len(r) for r in rows}) > 1:
+            bad(f"{k!r} must be a {'rectangular list of lists' if depth2 else 'list'} of numbers")
+        if not all(_json_number(x) for r in rows for x in r):
+            bad(f"{k!r} must hold numbers only (no booleans, strings or null)")
+        arr = np.asarray(val, dtype=float)
+        if not np.all(np.isfinite(arr)):
             bad(f"{k!r} holds non-finite values")
+        state[k] = arr.reshape(len(val), -1) if depth2 else arr
+    for k, typ in _R_SCALARS.items():
+        val = raw[k]
+        ok = isinstance(val, bool) if typ is bool else _json_int(val) if typ is int else _json_number(val)
+        if not ok:
+            bad(f"{k!r} = {val!r} must be {'true or false' if typ is bool else 'an integer' if typ is int else 'a number'}")
+        state[k] = typ(val)
+    uk = raw.get("updated_kernels")
+    if uk is not None:
+        if not isinstance(uk, list) or not uk or not all(_json_int(i) for i in uk):
+            bad("'updated_kernels' must be a non-empty list of kernel indices")
+        uk = np.asarray(uk, dtype=np.int64)
+        if np.any(uk < 0) or np.any(uk >= model.n_kernels) or np.any(np.diff(uk) <= 0):
+            bad(f"'updated_kernels' must be increasing kernel indices in 0..{model.n_kernels - 1}")
+    state["updated_kernels"] = uk
     w = state["weights"]
-    if w.ndim != 2 or w.shape[0] != model.n_kernels:
-        bad(f"weights must have shape ({model.n_kernels}, D); got {w.shape}")
+    if w.ndim != 2 or w.shape[0] != model.n_kernels or w.shape[1] < 1:
+        bad(f"weights must have shape ({model.n_kernels}, D) with D >= 1; got {w.shape}")
     if state["biases"] is not None and state["biases"].shape != w.shape:
         bad("weights and biases shapes disagree")
     for k in ("anchor", "start", "z0"):
@@ -899,11 +992,16 @@ def _from_dict(data: dict, source: str, expected=None):
             bad(f"{k!r} must have {w.shape[1]} entries, like the weights")
     if state["one_dim"] and w.shape[1] != 1:
         bad("marked one-dimensional but holds several dimensions")
-    if not (np.isfinite(state["period"]) and state["period"] > 0 and state["dt"] > 0 and state["n_samples"] >= 4):
-        bad("period, dt and n_samples must be positive")
-    uk = state["updated_kernels"]
-    if uk is not None and (uk.ndim != 1 or np.any(uk < 0) or np.any(uk >= model.n_kernels)):
-        bad("updated_kernels must be kernel indices")
+    if not (np.isfinite(state["t0"]) and np.isfinite(state["period"]) and state["period"] > 0 and np.isfinite(state["dt"])
+            and state["dt"] > 0 and state["n_samples"] >= 4):
+        bad("t0 must be finite, period and dt finite and > 0, n_samples >= 4")
+    if (state["n_samples"] - 1) * state["dt"] + state["dt"] < state["period"] * (1.0 - 1e-9):
+        bad("the stored demonstration is shorter than one period")
+    try:
+        model._check_step(TWO_PI * state["dt"] / state["period"], int(round(state["period"] / state["dt"])))
+        v.check_budget(state["n_samples"] * w.shape[1] * 8.0 * 4, f"a model of {state['n_samples']} samples", "a smaller model")
+    except DMPError as exc:
+        bad(str(exc))
     model._state = state
     return model
 

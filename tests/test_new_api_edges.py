@@ -215,3 +215,102 @@ def test_kernels_active_in_a_window_leave_the_movement_before_their_windows_unch
 def test_parameter_vectors_of_the_wrong_kind_are_refused(eight, vec):
     with pytest.raises(DMPError, match="vec"):
         eight[2].with_parameters(vec)
+
+
+# ---------------------------------------------------------------------------- rhythmic
+from dmpplus import RhythmicDMPPlus, RhythmicDMP, load  # noqa: E402
+
+
+def _step_many(stepper, n, **kw):
+    for _ in range(n):
+        y = stepper.step(0.02, **kw)
+    return y
+
+
+@pytest.fixture(scope="module")
+def rhythm():
+    t = np.arange(1000) * 0.02  # two periods of 10 s
+    ph = 2 * np.pi * t / 10.0
+    y = np.column_stack([0.1 * np.sin(ph), 0.05 * np.sin(2 * ph)])
+    return t, y, RhythmicDMPPlus(20).fit(t, y)
+
+
+@pytest.mark.parametrize("call", [
+    lambda m, t, y: RhythmicDMPPlus(10, alpha_x=3.0),  # was TypeError
+    lambda m, t, y: RhythmicDMPPlus(10, scaling="amplitude"),  # was TypeError
+    lambda m, t, y: RhythmicDMPPlus(10**7),  # was a MemoryError (74 GiB) at fit
+    lambda m, t, y: RhythmicDMPPlus(20, alpha_z=1e308),  # was OverflowError at fit
+    lambda m, t, y: m.copy().fit(t, y, foo=1),
+    lambda m, t, y: m.copy().fit(t, y, 10.0),
+    lambda m, t, y: m.rollout(goal=[0.0, 0.0]),
+    lambda m, t, y: m.rollout(t, 2),
+    lambda m, t, y: m.rollout(n_periods=1e9),  # was a MemoryError (3.6 TiB)
+    lambda m, t, y: m.stepper(foo=1),
+    lambda m, t, y: m.stepper().step(0.02, foo=1),
+    lambda m, t, y: m.stepper().step(1e9),  # was an endless loop (5e10 Python steps)
+    lambda m, t, y: m.update(t[100:200], y[100:200] + 0.001, method="paper"),
+    lambda m, t, y: m.align(t[100:200], y[100:200], foo=1),
+    lambda m, t, y: m.limit_cycle(settle_periods=1.5),  # was TypeError
+    lambda m, t, y: m.limit_cycle(settle_periods="a"),
+    lambda m, t, y: m.limit_cycle(settle_periods=10**9),  # was a MemoryError
+    lambda m, t, y: m.forcing_targets(t, y, foo=1),
+    lambda m, t, y: _step_many(m.stepper(start=[1.7e308, 0.0]), 3),  # was an inf/NaN state
+])
+def test_rhythmic_misuse_is_a_dmp_error(rhythm, call):
+    t, y, m = rhythm
+    with pytest.raises(DMPError):
+        call(m, t, y)
+
+
+def test_rhythmic_rollout_is_one_movement_on_any_grid(rhythm):
+    t, _, m = rhythm
+    ref = m.rollout()
+    assert np.max(np.abs(m.rollout(t[::25]) - ref[::25])) < 1e-12
+    assert np.max(np.abs(m.rollout(np.linspace(0, t[-1], 10 * len(t) - 9))[::10] - ref)) < 1e-12
+    assert np.max(np.abs(m.rollout(t[::5], period=8.0) - m.rollout(t, period=8.0)[::5])) < 1e-12
+
+
+def _save_mutated(tmp_path, model, mutate):
+    path = tmp_path / "r.json"
+    model.save(path)
+    data = json.loads(path.read_text())
+    mutate(data)
+    path.write_text(json.dumps(data))
+    return path
+
+
+@pytest.mark.parametrize("mutate", [
+    lambda d: d["state"].__setitem__("n_samples", "1000"),
+    lambda d: d["state"].__setitem__("n_samples", 1000.0),
+    lambda d: d["state"].__setitem__("n_samples", 10**12),
+    lambda d: d["state"].__setitem__("one_dim", 0),
+    lambda d: d["state"].__setitem__("period", "10"),
+    lambda d: d["state"].__setitem__("period", 1e-300),
+    lambda d: d["state"].__setitem__("dt", 5.0),  # beyond the Euler step limit
+    lambda d: d["state"].__setitem__("weights", [[True, False]] * 20),
+    lambda d: d["state"].__setitem__("weights", [["1", "2"]] * 20),
+    lambda d: d["state"].__setitem__("updated_kernels", [0.5]),
+    lambda d: d["state"].__setitem__("updated_kernels", []),
+    lambda d: d["state"].__setitem__("extra", 1),
+    lambda d: d.__setitem__("extra", 1),
+    lambda d: d["params"].__setitem__("n_kernels", 20.0),
+    lambda d: d["params"].__setitem__("alpha_z", True),
+    lambda d: d["params"].__setitem__("alpha_z", 1e6),  # beyond the Euler step limit
+    lambda d: d["params"].pop("truncation"),
+])
+def test_rhythmic_corrupted_files_are_refused(tmp_path, rhythm, mutate):
+    path = _save_mutated(tmp_path, rhythm[2], mutate)  # all of these loaded before
+    with pytest.raises(DMPError, match="corrupted RhythmicDMPPlus"):
+        load(path)
+
+
+def test_rhythmic_round_trips_are_bit_identical(tmp_path, rhythm):
+    t, y, m = rhythm
+    seg = y[100:200] + np.array([0.01, 0.0]) * np.sin(np.linspace(0, np.pi, 100))[:, None]
+    for model in (m, m.update(t[100:200], seg), RhythmicDMP(20).fit(t, y), RhythmicDMPPlus(10).fit(t, y[:, 0]),
+                  RhythmicDMPPlus(10, fit="global").fit(t + 50.0, y)):
+        model.save(tmp_path / "m.json")
+        back = load(tmp_path / "m.json")
+        assert type(back) is type(model) and back.get_params() == model.get_params()
+        assert np.array_equal(back.rollout(), model.rollout())
+        assert np.array_equal(back.rollout(n_periods=3, amplitude=1.2), model.rollout(n_periods=3, amplitude=1.2))
