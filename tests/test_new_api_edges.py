@@ -314,3 +314,53 @@ def test_rhythmic_round_trips_are_bit_identical(tmp_path, rhythm):
         assert type(back) is type(model) and back.get_params() == model.get_params()
         assert np.array_equal(back.rollout(), model.rollout())
         assert np.array_equal(back.rollout(n_periods=3, amplitude=1.2), model.rollout(n_periods=3, amplitude=1.2))
+
+
+# ---------------------------------------------------------------------------- properties
+from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
+
+_prop = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+@_prop
+@given(rv=st.tuples(*[st.floats(-1.2, 1.2)] * 3), n=st.integers(2, 60), seed=st.integers(0, 2**16))
+def test_cartesian_any_goal_on_any_grid_is_one_movement_reaching_the_goal(cart, rv, n, seed):
+    _, _, m = cart
+    g = np.r_[np.random.default_rng(seed).normal(0.0, 0.2, 3), quat.exp(np.array(rv))]
+    grid = np.sort(np.r_[0.0, 3.0, np.random.default_rng(seed).uniform(0.0, 3.0, n)])
+    y = m.rollout(grid, goal=g, duration=1.0)
+    dense = m.rollout(np.linspace(0.0, 3.0, 3001), goal=g, duration=1.0)
+    assert np.all(np.isfinite(y)) and np.max(np.abs(np.linalg.norm(y[:, 3:], axis=1) - 1.0)) < 1e-12
+    k = np.rint(grid * 1000).astype(int)  # dense samples within 0.5 ms of each grid time
+    assert np.max(quat.angle_between(dense[k, 3:], y[:, 3:])) < 0.02
+    assert np.max(np.abs(dense[k, :3] - y[:, :3])) < 0.01
+    assert quat.angle_between(y[-1, 3:], g[3:]) < 1e-6 and np.max(np.abs(y[-1, :3] - g[:3])) < 1e-6
+
+
+@_prop
+@given(length=st.integers(0, 200), fill=st.sampled_from([0.0, np.nan, np.inf, 1e300]))
+def test_parameter_vectors_are_used_exactly_or_refused(eight, length, fill):
+    m = eight[2]
+    vec = np.full(length, fill)
+    if length != m.parameters.size or not np.isfinite(fill):
+        with pytest.raises(DMPError):
+            m.with_parameters(vec)
+        return
+    try:
+        y = m.with_parameters(vec).rollout()
+    except DMPError:
+        return
+    assert np.all(np.isfinite(y))
+
+
+@_prop
+@given(n=st.integers(2, 80), seed=st.integers(0, 2**16), amplitude=st.floats(0.2, 3.0))
+def test_rhythmic_any_grid_samples_one_movement(rhythm, n, seed, amplitude):
+    t, _, m = rhythm
+    rng = np.random.default_rng(seed)
+    grid = np.unique(np.r_[0.0, 30.0, rng.uniform(0.0, 30.0, n), rng.integers(0, 1500, n) * 0.02])
+    y = m.rollout(grid, amplitude=amplitude)
+    dense = m.rollout(np.arange(0, 30.0001, 0.02), amplitude=amplitude)
+    on = np.abs(grid / 0.02 - np.rint(grid / 0.02)) < 1e-9
+    assert np.all(np.isfinite(y))
+    assert np.max(np.abs(dense[np.rint(grid[on] / 0.02).astype(int)] - y[on])) < 1e-12
