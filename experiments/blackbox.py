@@ -55,9 +55,12 @@ class Config:
         return 2 * len(self.sigmas) * len(self.seeds)
 
 
-#: Wall time of one cost evaluation (a parameter vector, a DMP+ rollout of the 501-sample eight, N = 30):
-#: measured 2.1-3.1 ms (5 repeats of 200, one thread) at a load average of 11-15 on 2 cores; rounded up.
-SECONDS_PER_EVALUATION = 3e-3
+#: Wall time of one evaluation inside a search (CMA-ES's ask/tell plus a DMP+ rollout of the 501-sample
+#: eight, N = 30), the upper end of what was measured at a load average of 12-14 on 2 cores (3 searches of
+#: 300 evaluations per arm): all 120 parameters 12.7-44 ms (3.0-21 ms with OPENBLAS_NUM_THREADS=1), local
+#: 3.9-6.8 ms; the default run (18 searches of 1500) is then estimated at 9 min, a refusal needs ~7x that.
+#: The rollout alone is 2.1-3.1 ms; the README's 30 s run was on a quieter machine.
+SECONDS_PER_EVALUATION = 2e-2
 #: Default limit on a run's estimated wall time (s); --max-time-s raises it.
 MAX_TIME_S = 3600.0
 

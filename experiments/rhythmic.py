@@ -183,7 +183,8 @@ class Results:
 
 
 class _Phase:
-    """Times a phase and turns any failure into an ExperimentError naming the phase."""
+    """Times a phase and turns a failure of the work into an ExperimentError naming the phase (OSError and
+    MemoryError pass through: :func:`runio.cli_main` names the file and exits 1)."""
 
     def __init__(self, name: str, res: Results):
         self.name, self.res = name, res
@@ -194,7 +195,8 @@ class _Phase:
 
     def __exit__(self, typ, exc, tb):
         self.res.phase_time_s[self.name] = time.perf_counter() - self.t0
-        if isinstance(exc, Exception) and not isinstance(exc, ExperimentError):
+        # the machine's failures (a full disk, no memory) stay what they are: runio reports them as such (exit 1)
+        if isinstance(exc, Exception) and not isinstance(exc, (ExperimentError, OSError, MemoryError)):
             raise ExperimentError(f"phase '{self.name}' failed: {type(exc).__name__}: {exc}") from exc
         return False
 

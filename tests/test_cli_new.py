@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import resource
 import signal
 import subprocess
 import sys
@@ -45,9 +46,10 @@ def _in_process(capsys, monkeypatch, module: str, *argv) -> str:
 
 @pytest.mark.parametrize("module, argv, message", [
     # 1e11 evaluations ran for hours (and np.full of the unused budget could not be allocated)
-    ("experiments.blackbox", ["--budget", "99999999999"], "error: this run would need 5.4e+09 s (62500.0 days) of "
-     "wall time; the limit is 3.6e+03 s (1.0 h) (raise it with --max-time-s if you mean it)"),
-    ("experiments.blackbox", ["--budget", "1500", "--max-time-s", "10"], "of wall time; the limit is 10 s"),
+    ("experiments.blackbox", ["--budget", "99999999999"], "days) of wall time; the limit is 3.6e+03 s (1.0 h) "
+     "(raise it with --max-time-s if you mean it)"),
+    ("experiments.blackbox", ["--budget", "1500", "--max-time-s", "10"], "error: this run would need 545 s (9 min) of "
+     "wall time; the limit is 10 s"),
     ("experiments.blackbox", ["--max-time-s", "nan"], "error: --max-time-s must be a positive number; got nan"),
     ("experiments.blackbox", ["--budget", "0"], "error: --budget must be >= 50 cost evaluations; got 0"),
     # 2e5 periods of 10 s were accepted and taught/drawn for days
@@ -117,3 +119,19 @@ def test_blackbox_busy_folder_is_refused_and_ctrl_c_leaves_nothing(tmp_path):
     assert stderr.strip().splitlines()[-1] == "interrupted; nothing written"
     assert time.perf_counter() - t0 < 10
     assert not out.exists()  # the run made the folder and leaves nothing behind
+
+
+def test_coupling_full_disk_while_writing_the_recording_is_one_line(tmp_path):
+    """The 2.8 MB recording hits a 1 MB file-size limit after the figure and paths.npz (~0.25 MB each) are written.
+
+    Rerun's own file sink turned this into "RuntimeError: File-writer thread shut down prematurely" with a
+    traceback; the recording is now kept in memory and written by runio.
+    """
+    out = tmp_path / "o"
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (1_000_000, 1_000_000))
+
+    p = cli("experiments.coupling", "--out", out, "--quiet", preexec_fn=limit, timeout=300)
+    assert one_line_error(p, code=1) == f"error: cannot write {out}/coupling.rrd: File too large (errno EFBIG); nothing written"
+    assert not out.exists()
