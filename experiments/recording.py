@@ -10,6 +10,8 @@ The file holds, on one timeline ``time`` (seconds on each movement's own clock):
   ``joints/q1..q7`` and the pen force ``pen_force_n``.
 - ``demos/...``: the demonstrations, rollouts and inks in the table's drawing frame (2-D).
 - ``forcing/x|y/<name>``: forcing terms as time series, one view per axis, coloured by method.
+- ``updated_window``: 1 inside the updated window, 0 outside, over the recording's whole time
+  span; the first timed data in the file, so the viewer keeps the blueprint's time selection.
 
 Each body's primitives are logged once, static, under ``<phase>/robot/<body>/<geom>``; the
 body's pose ``world_T_body`` is a ``Transform3D`` on ``<phase>/robot/<body>``, sent as
@@ -40,13 +42,19 @@ if TYPE_CHECKING:
 __all__ = ["write_recording", "recording_entities", "RecordingError", "METHOD_COLORS"]
 
 TIMELINE = "time"
+#: 1 inside the updated window, 0 outside, from the recording's first to its last time (see ``_Writer.window_first``)
+WINDOW_ENTITY = "updated_window"
+_WINDOW_RATE_HZ = 10.0
 #: method key -> RGB; other keys get colours from ``_PALETTE``
 METHOD_COLORS = {
     "dmpplus_update": (230, 120, 20),
     "dmpplus_batch": (40, 110, 220),
     "dmp_batch": (120, 120, 120),
 }
-_PALETTE = [(200, 40, 120), (30, 160, 90), (150, 90, 200), (200, 170, 30)]
+#: apart from the method colours and from the demonstrations' (``DEMO_COLORS``), so an ink never wears a demo's colour
+_PALETTE = [(0, 150, 190), (190, 70, 20), (110, 80, 40), (20, 40, 130)]
+#: the 2-D view's demonstrations and the teaching phases
+DEMO_COLORS = {"original": (40, 160, 60), "adapted": (150, 60, 200), "partial": (200, 40, 120)}
 #: ink drawn this far above the table surface so it is not hidden by the sheet (m)
 INK_LIFT_M = 0.0004
 INK_RADIUS_M = 0.0008
@@ -215,6 +223,25 @@ class _Writer:
         self.rec.log(path, rr.LineStrips2D([np.asarray(xy, dtype=float)], radii=[LINE_RADIUS_M], colors=[color],
                                            labels=[label] if label else None), static=True)
 
+    def window_first(self, t_span: tuple[float, float], window_s: tuple[float, float]) -> None:
+        """The updated window as a 0/1 series over the whole recording, logged before any other timed data.
+
+        Rerun's viewer moves a blueprint's time selection that lies beyond the data loaded so far
+        back inside it while the file is still loading, keeping its length: the rhythmic window
+        52-58 s, with the 0-32 s teaching logged first, showed at 26-32 s. A series from the
+        recording's first to its last time, sent before everything else, makes the loaded range
+        cover the window from the first chunk on (and shows the window on the timeline).
+        """
+        t0, t1 = t_span
+        w0, w1 = window_s
+        grid = np.linspace(t0, t1, int(np.ceil((t1 - t0) * _WINDOW_RATE_HZ)) + 1)
+        t = np.unique(np.concatenate([grid, [w0, w1]]))
+        inside = ((t >= w0) & (t <= w1)).astype(float)
+        self.rec.log(WINDOW_ENTITY, rr.SeriesLines(names=["updated window"], colors=[(250, 210, 60)], widths=[2.0]),
+                     static=True)
+        self.rec.send_columns(WINDOW_ENTITY, indexes=[rr.TimeColumn(TIMELINE, duration=t)],
+                              columns=rr.Scalars.columns(scalars=inside))
+
     def scalars(self, path: str, t: np.ndarray, x: np.ndarray, name: str, color: tuple[int, ...],
                 width: float = 1.5) -> None:
         """A time series on ``time``: samples ``x`` (P,) at ``t`` (P,)."""
@@ -321,6 +348,7 @@ def write_recording(
     try:
         rec.save(tmp, default_blueprint=_blueprint(methods, (w0, w1), robot.world_T_table))
         w = _Writer(rec, robot)
+        w.window_first(_time_span(learning, adaptation, productions, forcing, (w0, w1)), (w0, w1))
         w.scene()
         _log_teaching(w, "learning", learning, (40, 160, 60))
         _log_teaching(w, "adaptation", adaptation, (200, 40, 120))
@@ -343,6 +371,17 @@ def write_recording(
             os.unlink(tmp)
         raise
     return out
+
+
+def _time_span(learning: "TeachingRecord", adaptation: "TeachingRecord", productions: dict[str, "DrawingResult"],
+               forcing: dict[str, tuple[np.ndarray, np.ndarray]], window_s: tuple[float, float]) -> tuple[float, float]:
+    """First and last time (s) of anything the recording puts on ``time``, the window included."""
+    ts = [np.asarray(learning.t, dtype=float), np.asarray(adaptation.t, dtype=float), np.asarray(window_s, dtype=float)]
+    for res in productions.values():
+        ts += [np.asarray(res.sim_t, dtype=float), np.asarray(res.drawn_t, dtype=float)]
+    ts += [np.asarray(ft, dtype=float) for ft, _ in forcing.values()]
+    ts = [t for t in ts if t.size]
+    return float(min(t.min() for t in ts)), float(max(t.max() for t in ts))
 
 
 def _log_teaching(w: _Writer, root: str, record: "TeachingRecord", color: tuple[int, int, int]) -> None:
@@ -376,11 +415,17 @@ def _log_demos(w: _Writer, demo: np.ndarray, adapted: np.ndarray, adapted_t: np.
                window_s: tuple[float, float], frame_rate_hz: float) -> None:
     """The 2-D table-frame view: demonstrations, the updated window, rollouts and inks (inks grow with time)."""
     rec = w.rec
-    for top in ("original", "adapted", "partial", "updated_window", "rollout", "ink"):
+    for top in ("original", "adapted", "partial", "labels", "updated_window", "rollout", "ink"):
         rec.log(f"demos/{top}", _FLIP_Y, static=True)
-    w.line2d("demos/original", demo, (40, 160, 60), "original")
-    w.line2d("demos/adapted", adapted, (150, 60, 200), "adapted")
-    w.line2d("demos/partial", adaptation.y, (200, 40, 120), "partial")
+    curves = {"original": np.asarray(demo, dtype=float), "adapted": np.asarray(adapted, dtype=float),
+              "partial": np.asarray(adaptation.y, dtype=float)}
+    for name, xy in curves.items():
+        w.line2d(f"demos/{name}", xy, DEMO_COLORS[name])
+    # a strip's label sits at its centre, and the three curves share one (the eight's crossing):
+    # each name goes on a point of its own curve instead, apart from the others (see label_anchors)
+    for name, p in label_anchors(curves).items():
+        rec.log(f"demos/labels/{name}", rr.Points2D([p], radii=[2 * LINE_RADIUS_M], colors=[DEMO_COLORS[name]],
+                                                     labels=[name], show_labels=True), static=True)
     inside = (adapted_t >= window_s[0]) & (adapted_t <= window_s[1])
     if inside.sum() >= 2:
         rec.log("demos/updated_window", rr.LineStrips2D([adapted[inside]], radii=[3 * LINE_RADIUS_M],
@@ -392,6 +437,44 @@ def _log_demos(w: _Writer, demo: np.ndarray, adapted: np.ndarray, adapted_t: np.
             k0, k1 = np.floor(res.drawn_t[0] * frame_rate_hz), np.ceil(res.drawn_t[-1] * frame_rate_hz)
             t_frames = np.arange(k0, k1 + 1) / frame_rate_hz
             w.growing_points(f"demos/ink/{m}", t_frames, res.drawn_t, res.drawn, colors[m], INK_RADIUS_M, 2)
+
+
+def _min_distance(a: np.ndarray, b: np.ndarray, max_points: int = 1000) -> np.ndarray:
+    """Distance from each point of ``a`` (P, 2) to the nearest of ``b`` (Q, 2), ``b`` thinned to ``max_points``."""
+    b = b[:: max(1, len(b) // max_points)]
+    out = np.empty(len(a))
+    for k in range(0, len(a), 1000):  # (1000, <=2000) distances at a time
+        out[k:k + 1000] = np.min(np.linalg.norm(a[k:k + 1000, None, :] - b[None, :, :], axis=2), axis=1)
+    return out
+
+
+def label_anchors(curves: dict[str, np.ndarray], contrast: dict[str, str] | None = None,
+                  min_gap_fraction: float = 0.1) -> dict[str, np.ndarray]:
+    """One point on each curve (P_i, 2) where its label goes, so that no two labels coincide.
+
+    A curve with a ``contrast`` curve is labelled where it is farthest from it (by default
+    ``original`` where the adapted curve left it, and ``adapted`` on the redrawn part); any other
+    curve (the partial demonstration) at its first point, where the person started. A label
+    closer than ``min_gap_fraction`` of the drawing's extent to one placed before moves to the
+    point of its curve farthest from those. Empty curves get no label.
+    """
+    contrast = {"original": "adapted", "adapted": "original"} if contrast is None else contrast
+    names = [n for n, xy in curves.items() if len(xy)]
+    if not names:
+        return {}
+    every = np.vstack([curves[n] for n in names])
+    gap = min_gap_fraction * float(np.max(np.ptp(every, axis=0)))
+    placed: dict[str, np.ndarray] = {}
+    for n in names:
+        xy = curves[n]
+        other = contrast.get(n)
+        k = int(np.argmax(_min_distance(xy, curves[other]))) if other in names else 0
+        if placed:
+            to_placed = _min_distance(xy, np.array(list(placed.values())))
+            if to_placed[k] < gap:
+                k = int(np.argmax(to_placed))
+        placed[n] = xy[k]
+    return placed
 
 
 def recording_entities(path: str | os.PathLike[str]) -> dict[str, int]:
