@@ -512,10 +512,9 @@ class CartesianDMPPlus:
         for k in ("start", "goal"):
             if np.any(rs[k] != 0.0):
                 bad(f"the orientation part's {k!r} must be zero (it is unused)")
-        for k in ("updated_kernels", "goal_velocity", "spring_offset"):
-            a, b = ps.get(k), rs.get(k)
-            if k == "updated_kernels" and not ((a is None and b is None) or (a is not None and b is not None and np.array_equal(a, b))):
-                bad("the parts disagree on 'updated_kernels'")
+        a, b = ps.get("updated_kernels"), rs.get("updated_kernels")
+        if not ((a is None and b is None) or (a is not None and b is not None and np.array_equal(a, b))):
+            bad("the parts disagree on 'updated_kernels' (an update re-learns the same kernels in both)")
         model = cls(**position.get_params())
         model.position, model._rot, model._q = position, rot, qs
         return model
