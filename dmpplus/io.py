@@ -241,8 +241,9 @@ def _check_state(state: dict, model, cls, bad, n_config: int) -> None:
         if not (np.allclose(c, state["centers"], rtol=1e-12, atol=0) and np.allclose(h, state["widths"], rtol=1e-12, atol=0)):
             bad("centres and widths are not those of eq. (11) for the stored alpha_x and width")
     else:
-        if upd.size == 0 or np.any(upd < 0) or np.any(upd >= n[0]) or np.any(np.diff(upd) != 1):
-            bad(f"'updated_kernels' must be consecutive kernel indices in 0..{n[0] - 1}; got {upd.tolist()}")
+        if upd.size == 0 or np.any(upd < 0) or np.any(upd >= n[0]) or np.any(np.diff(upd) <= 0):
+            # strictly increasing; gaps are allowed (a via_point through several points touches several ranges)
+            bad(f"'updated_kernels' must be increasing kernel indices in 0..{n[0] - 1}; got {upd.tolist()}")
     if not cls._has_bias and state.get("spring_offset") is not None:
         bad("a DMP has no 'spring_offset'")
     if n_config > state["n_samples"] - 2:

@@ -99,7 +99,8 @@ def _drop(path):
         (_set(["state", "widths", 3], 1.0), "eq. \\(11\\)"),
         (_set(["state", "start"], [0.0]), "2 entries"),
         (_set(["state", "updated_kernels"], [25]), "updated_kernels"),
-        (_set(["state", "updated_kernels"], [3, 5]), "consecutive"),
+        (_set(["state", "updated_kernels"], [5, 3]), "increasing"),
+        (_set(["state", "updated_kernels"], [3, 3]), "increasing"),
         (_set(["state", "updated_kernels"], [True]), "integers only"),
         (_set(["state", "spring_offset"], [0.0]), "2 entries"),
         (_set(["params"], []), "must be JSON objects"),
@@ -208,3 +209,17 @@ def test_saving_non_finite_parameters_is_a_dmp_error(tmp_path):
     with pytest.raises(DMPError, match="must be finite"):
         m.save(tmp_path / "m.json")
     assert not (tmp_path / "m.json").exists()
+
+
+def test_a_model_with_via_points_in_two_places_round_trips(tmp_path):
+    """via_point through two distant points re-learns two separate kernel ranges; its file loads back."""
+    import dmpplus
+    from dmpplus import figure_eight
+
+    t = np.linspace(0.0, 10.0, 501)
+    m = DMPPlus(20).fit(t, figure_eight(t)).via_point([3.0, 7.0], [[0.05, 0.02], [0.0, 0.0]])
+    assert np.any(np.diff(m.updated_kernels) > 1)  # two ranges with a gap
+    m.save(tmp_path / "v.json")
+    back = dmpplus.load(tmp_path / "v.json")
+    assert np.array_equal(back.updated_kernels, m.updated_kernels)
+    assert np.array_equal(back.rollout(), m.rollout())
