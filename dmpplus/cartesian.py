@@ -37,7 +37,7 @@ from . import _validation as v
 from . import quaternion as quat
 from .dynamics import node_tolerance, phase
 from .errors import DMPError
-from .io import MAX_FILE_BYTES, _path, atomic_write_text, model_from_dict, model_to_dict
+from .io import MAX_FILE_BYTES, _path, atomic_write_text, model_from_dict, model_to_dict, register_format
 from .kernels import truncation_radius
 from .model import DMPPlus
 
@@ -570,3 +570,14 @@ def select_n_kernels_cartesian(t, poses, phi: float, phi_rad2: float, *, n_max: 
         f"no N in {n_min}..{n_max} reaches position MSE < {phi:.3g} and orientation MSE < {phi_rad2:.3g} rad^2; "
         f"at N = {n_max}: {tried[n_max][0]:.3g}, {tried[n_max][1]:.3g}. Raise n_max, phi or phi_rad2"
     )
+
+
+def _load_cartesian(data, source: str, expected):
+    """:func:`dmpplus.load` of a ``"dmpplus-cartesian"`` file; another class's ``load()`` refuses it by name."""
+    if expected is not None and expected is not CartesianDMPPlus:
+        raise DMPError(f"{source} holds a CartesianDMPPlus model; use CartesianDMPPlus.load() or dmpplus.load() "
+                       f"instead of {expected.__name__}.load()")
+    return CartesianDMPPlus.from_dict(data, source)
+
+
+register_format(FORMAT, _load_cartesian)

@@ -28,6 +28,16 @@ _OPTIONAL = {"updated_kernels": np.int64, "spring_offset": float, "goal_velocity
 _KIND_LOADERS: dict[str, Any] = {}
 
 
+#: Loaders of other file formats of the package (``"dmpplus-cartesian"``), registered likewise:
+#: ``format -> loader(data, source, expected)``, so that :func:`dmpplus.load` reads every kind.
+_FORMAT_LOADERS: dict[str, Any] = {}
+
+
+def register_format(fmt: str, loader) -> None:
+    """Let :func:`load_model` read files whose ``format`` is ``fmt`` with ``loader(data, source, expected)``."""
+    _FORMAT_LOADERS[fmt] = loader
+
+
 def register_kind(kind: str, loader) -> None:
     """Let :func:`load_model` read files of ``kind`` with ``loader(data, source, expected)``."""
     _KIND_LOADERS[kind] = loader
@@ -126,6 +136,8 @@ def model_from_dict(data: Any, source: str, expected=None):
     from .model import DMP, DMPPlus
 
     kinds = {"DMP": DMP, "DMPPlus": DMPPlus}
+    if isinstance(data, dict) and isinstance(data.get("format"), str) and data["format"] in _FORMAT_LOADERS:
+        return _FORMAT_LOADERS[data["format"]](data, source, expected)
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise DMPError(f"{source} is not a dmpplus model file (expected a JSON object with format {FORMAT!r})")
     version = data.get("version")

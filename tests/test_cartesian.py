@@ -195,3 +195,19 @@ def test_quaternion_products_and_logs_agree(a, b):
     # the angle between p and p*q is the angle of q
     assert quat.angle_between(p, quat.multiply(q, p)) == pytest.approx(quat.angle_between(np.array([1.0, 0, 0, 0]), q), abs=1e-9)
     assert np.allclose(quat.multiply(pq, quat.conjugate(q)), p, atol=1e-12)
+
+
+def test_dmpplus_load_reads_a_cartesian_file_and_dmpplus_load_names_the_right_class(tmp_path):
+    import dmpplus
+    from dmpplus import DMPPlus
+
+    t = np.linspace(0.0, 1.0, 201)
+    ang = 0.5 * np.pi * (10 * t**3 - 15 * t**4 + 6 * t**5)
+    poses = np.column_stack([0.1 * t, 0.05 * t, np.zeros_like(t), np.cos(ang / 2), np.zeros_like(t), np.zeros_like(t), np.sin(ang / 2)])
+    m = dmpplus.CartesianDMPPlus(15).fit(t, poses)
+    m.save(tmp_path / "c.json")
+    back = dmpplus.load(tmp_path / "c.json")
+    assert isinstance(back, dmpplus.CartesianDMPPlus)
+    assert np.array_equal(back.rollout(), m.rollout())
+    with pytest.raises(dmpplus.DMPError, match="CartesianDMPPlus.load"):
+        DMPPlus.load(tmp_path / "c.json")
