@@ -800,9 +800,12 @@ class DMPPlus(_MovementPrimitive):
             theta = truncation_radius(widths, self.truncation) * (1.0 + 1e-9)
             lo, hi = x.min(), x.max()
             active = np.flatnonzero((centers - theta <= hi) & (centers + theta >= lo))
-            psi = np.zeros((x.shape[0], centers.shape[0]))
-            if active.size:
-                psi[:, active] = truncated_basis(x, centers[active], widths[active], self.truncation)
+            if active.size == centers.shape[0]:
+                psi = truncated_basis(x, centers, widths, self.truncation)
+            else:
+                psi = np.zeros((x.shape[0], centers.shape[0]))
+                if active.size:
+                    psi[:, active] = truncated_basis(x, centers[active], widths[active], self.truncation)
         else:
             psi = truncated_basis(x, centers, widths, self.truncation)
         # With eq. (11) and few kernels the last window reaches x = 0, so its bias would act forever
