@@ -139,6 +139,9 @@ TIME_BUDGET = 120.0
 #: (LWR fit, forcing term), one (sample, column^2) entry of a Gram matrix, and the symmetric
 #: eigendecomposition of a 1000 x 1000 Gram matrix (scales with M^3).
 SECONDS_PER_BASIS_ENTRY = 5e-8
+#: The same for the truncated DMP+ basis, which evaluates only the kernels whose window meets a
+#: chunk (measured: P = 200,000, N = 2000, D = 2 fits in 3.5 s, 8.7e-9 s per entry, load 7).
+SECONDS_PER_TRUNCATED_ENTRY = 1e-8
 SECONDS_PER_GRAM_ENTRY = 2e-10
 SECONDS_PER_EIGH_1000 = 1.0
 #: No fit of more kernels can meet the time budget: it needs at least N + 2 samples, and each
@@ -146,11 +149,14 @@ SECONDS_PER_EIGH_1000 = 1.0
 MAX_KERNELS = int(np.sqrt(TIME_BUDGET / SECONDS_PER_BASIS_ENTRY))
 
 
-def fit_cost(n_samples: int, n_kernels: int, n_dims: int, n_params: int | None) -> tuple[float, float]:
+def fit_cost(
+    n_samples: int, n_kernels: int, n_dims: int, n_params: int | None, truncated: bool = False
+) -> tuple[float, float]:
     """Estimated ``(bytes, seconds)`` of a fit; ``n_params`` is the global fit's column count (else LWR)."""
     chunk = 3 * 8.0 * (1 << 22)
     data = 8.0 * n_samples * (4 + 4 * n_dims)  # phase, targets, moment columns
-    seconds = SECONDS_PER_BASIS_ENTRY * n_samples * n_kernels
+    rate = SECONDS_PER_TRUNCATED_ENTRY if truncated else SECONDS_PER_BASIS_ENTRY
+    seconds = rate * n_samples * n_kernels
     n_bytes = data + chunk
     if n_params is not None:
         m = float(n_params)

@@ -343,7 +343,7 @@ class _MovementPrimitive:
                 f"{max(2, n_samples - 2)} or a longer/denser demonstration"
             )
         n_params = None if self.fit_mode == "lwr" else (2 * n if self._has_bias else n)
-        n_bytes, seconds = v.fit_cost(n_samples, n, n_dims, n_params)
+        n_bytes, seconds = v.fit_cost(n_samples, n, n_dims, n_params, truncated=self._has_bias)
         v.check_budget(
             n_bytes,
             f"fit={self.fit_mode!r} with {n} kernels on {n_samples} samples",

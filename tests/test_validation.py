@@ -112,7 +112,9 @@ def test_fits_beyond_the_budget_are_refused_with_the_estimate():
     t = np.linspace(0.0, 10.0, 10**6)
     y = np.zeros((t.shape[0], 1))
     with pytest.raises(DMPError, match=r"would take about \d+ s"):
-        DMPPlus(5000).fit(t, y)
+        DMPPlus(20000).fit(t, y)  # truncated basis: ~1e-8 s per sample and kernel
+    with pytest.raises(DMPError, match=r"would take about \d+ s"):
+        DMP(5000).fit(t, y)  # dense Gaussian basis: ~5e-8 s
     t = np.linspace(0.0, 1.0, 6000)
     with pytest.raises(DMPError, match=r"about \d+ MiB of working memory"):
         DMPPlus(2500, fit="global").fit(t, np.zeros(6000))
