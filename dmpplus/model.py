@@ -343,7 +343,7 @@ class _MovementPrimitive:
                 f"{max(2, n_samples - 2)} or a longer/denser demonstration"
             )
         n_params = None if self.fit_mode == "lwr" else (2 * n if self._has_bias else n)
-        n_bytes, seconds = v.fit_cost(n_samples, n, n_dims, n_params)
+        n_bytes, seconds = v.fit_cost(n_samples, n, n_dims, n_params, truncated=self._has_bias)
         v.check_budget(
             n_bytes,
             f"fit={self.fit_mode!r} with {n} kernels on {n_samples} samples",
@@ -800,9 +800,12 @@ class DMPPlus(_MovementPrimitive):
             theta = truncation_radius(widths, self.truncation) * (1.0 + 1e-9)
             lo, hi = x.min(), x.max()
             active = np.flatnonzero((centers - theta <= hi) & (centers + theta >= lo))
-            psi = np.zeros((x.shape[0], centers.shape[0]))
-            if active.size:
-                psi[:, active] = truncated_basis(x, centers[active], widths[active], self.truncation)
+            if active.size == centers.shape[0]:
+                psi = truncated_basis(x, centers, widths, self.truncation)
+            else:
+                psi = np.zeros((x.shape[0], centers.shape[0]))
+                if active.size:
+                    psi[:, active] = truncated_basis(x, centers[active], widths[active], self.truncation)
         else:
             psi = truncated_basis(x, centers, widths, self.truncation)
         # With eq. (11) and few kernels the last window reaches x = 0, so its bias would act forever
