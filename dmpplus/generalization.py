@@ -50,8 +50,8 @@ def rotation_onto(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The rotation ``(D, D)`` in the plane of unit vectors ``a`` and ``b`` that maps ``a`` onto ``b``.
 
     ``R = I + K + K^2 / (1 + a.b)`` with ``K = b a^T - a b^T`` (a proper rotation, ``det = +1``);
-    for ``b = -a`` (the other side) a rotation by pi in the plane of ``a`` and the axis least
-    aligned with it.
+    for ``b`` at or near ``-a`` (the other side) a rotation by pi in the plane of ``a`` and the axis
+    least aligned with it, followed by the small rotation from ``-a`` onto ``b``.
     """
     d = a.shape[0]
     c = float(a @ b)
@@ -62,7 +62,10 @@ def rotation_onto(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     e[int(np.argmin(np.abs(a)))] = 1.0
     u = e - (e @ a) * a
     u /= np.linalg.norm(u)
-    return np.eye(d) - 2.0 * np.outer(a, a) - 2.0 * np.outer(u, u)
+    r_pi = np.eye(d) - 2.0 * np.outer(a, a) - 2.0 * np.outer(u, u)  # maps a onto -a exactly
+    # b is within ~5e-5 rad of -a: finish with the (well-conditioned) small rotation from -a onto b,
+    # so the goal is met exactly rather than only to within that angle
+    return rotation_onto(-a, b) @ r_pi
 
 
 def scaling_matrix(mode: str, start_d, goal_d, start, goal, extent) -> np.ndarray | None:

@@ -180,3 +180,16 @@ def test_rotation_scaling_maps_the_shape_exactly_to_any_goal(gx, gy):
     m = scaling_matrix("rotation", y[0], y[-1], y[0], np.array([gx, gy]), np.ptp(y, axis=0))
     expected = model.rollout() @ m.T
     assert np.max(np.abs(out - expected)) < 1e-9 * max(1.0, abs(gx), abs(gy))
+
+
+@pytest.mark.parametrize("gy", [0.0, 1.19e-7, -1e-9, 1e-5])
+def test_rotation_scaling_meets_a_goal_almost_opposite_the_demonstrated_one(gy):
+    """Near b = -a the closed form is ill-conditioned; the goal is still met to rounding (was off by |gy|)."""
+    y = np.column_stack([T, 0.2 * np.sin(np.pi * T)])
+    model = DMPPlus(10, scaling="rotation").fit(T, y)
+    m = scaling_matrix("rotation", y[0], y[-1], y[0], np.array([-1.0, gy]), np.ptp(y, axis=0))
+    assert np.allclose(m @ (y[-1] - y[0]), [-1.0, gy], rtol=0, atol=1e-14)
+    k = np.hypot(1.0, gy) / np.linalg.norm(y[-1] - y[0])
+    assert abs(np.linalg.det(m) / k**2 - 1.0) < 1e-12  # a rotation times the scale, never a mirror
+    out = model.rollout(goal=[-1.0, gy])
+    assert np.max(np.abs(out - model.rollout() @ m.T)) < 1e-12
