@@ -267,7 +267,7 @@ def closed_loop_rollout(model, coupling, t=None, *, start=None, goal=None, durat
     Without terms this equals :meth:`~dmpplus.DMPPlus.rollout` with the same arguments (to
     rounding). Arguments as ``rollout``. Returns ``(P, D)`` (``(P,)`` for a 1-D model).
     """
-    from .dynamics import euler_step, sample_nodes
+    from .dynamics import euler_step, node_tolerance, sample_nodes
     from .generalization import playback
 
     s = model._require_fitted("closed_loop_rollout")
@@ -286,7 +286,9 @@ def closed_loop_rollout(model, coupling, t=None, *, start=None, goal=None, durat
     h = a * tau
     q = (t - t[0]) / h
     q_last = float(q[-1])
-    on_node = abs(q_last - round(q_last)) <= 1e-6 * max(1.0, round(q_last))
+    # the same rule as the uncoupled rollout (dmpplus.dynamics.node_tolerance): the last time is a node
+    # only within rounding, so no sample is moved by more than 1e-9 of its time
+    on_node = abs(q_last - round(q_last)) <= node_tolerance(q_last, abs(float(t[-1])) + abs(float(t[0])), h)
     n_nodes = max((int(round(q_last)) + 1) if on_node else (int(np.floor(q_last)) + 3), 3)
     model._check_step(model._node_step(s), s["n_samples"], "rollout")
     f = model._node_drive(s, n_nodes - 1, n_sub)
