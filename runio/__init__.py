@@ -45,7 +45,7 @@ This package imports none of ``dmpplus``, ``sim`` or ``experiments``; all of the
 """
 
 from .checks import available_memory_bytes, check_free_space, check_limit, format_bytes, format_seconds
-from .cli import cli_main, describe_os_error
+from .cli import cli_main, describe_os_error, quiet_interrupt_during_startup
 from .errors import RunError
 from .folder import FILE_MODE, MANIFEST, RunFolder, new_run_id, visible_entries
 from .write import atomic_write, write_bytes, write_json, write_npz, write_text
@@ -55,6 +55,7 @@ __all__ = [
     "RunError",
     "cli_main",
     "describe_os_error",
+    "quiet_interrupt_during_startup",
     "check_limit",
     "check_free_space",
     "available_memory_bytes",

@@ -7,12 +7,13 @@ import os
 import re
 import signal
 import sys
+import threading
 from typing import Callable
 
 from .errors import RunError, Terminated
 from .folder import last_outcome, reset_outcome
 
-__all__ = ["cli_main", "describe_os_error", "EXIT_REFUSED", "EXIT_ENVIRONMENT", "EXIT_INTERRUPTED"]
+__all__ = ["cli_main", "describe_os_error", "quiet_interrupt_during_startup", "EXIT_REFUSED", "EXIT_ENVIRONMENT", "EXIT_INTERRUPTED"]
 
 _STAGE = re.compile(r"/\.runio-(stage|commit)-[^/]+")
 EXIT_REFUSED = 2  # bad arguments or input, refused before or during the work
@@ -38,6 +39,25 @@ def _on_sigterm(signum, frame):
     raise Terminated()
 
 
+def _startup_interrupt(signum, frame):  # pragma: no cover - runs in a command's own process
+    sys.stderr.write("interrupted; nothing written\n")
+    sys.stderr.flush()
+    os._exit(EXIT_INTERRUPTED)
+
+
+def quiet_interrupt_during_startup() -> None:
+    """For ``python -m package.command``: a Ctrl-C while modules still import ends with one line, exit 130.
+
+    Called from a package's ``__init__``; acts only while ``python -m`` is importing that package
+    (``sys.argv[0] == "-m"``), never when the package is imported as a library. Nothing has been
+    written before :func:`cli_main` runs, so the process may end at once; :func:`cli_main` restores
+    Python's ``KeyboardInterrupt`` for the work, where the run folder cleans up.
+    """
+    if sys.argv[:1] == ["-m"] and threading.current_thread() is threading.main_thread() \
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _startup_interrupt)
+
+
 def cli_main(work: Callable[[], int | None], *, errors: tuple[type[BaseException], ...] = ()) -> int:
     """Run ``work()`` and map its ending to an exit code and one line on stderr.
 
@@ -48,6 +68,8 @@ def cli_main(work: Callable[[], int | None], *, errors: tuple[type[BaseException
     143. Anything else is a bug and keeps its traceback.
     """
     reset_outcome()
+    if signal.getsignal(signal.SIGINT) is _startup_interrupt:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     old_term = None
     try:
         old_term = signal.signal(signal.SIGTERM, _on_sigterm)

@@ -3,7 +3,11 @@
 ``sim`` knows robots and physics; it never imports ``dmpplus`` or ``experiments``.
 """
 
+import runio as _runio
+
 from ._gl import choose_before_import
+
+_runio.quiet_interrupt_during_startup()  # Ctrl-C while `python -m sim.X` imports: one line, exit 130
 
 # Off-screen rendering needs a GL backend chosen before mujoco is imported (EGL where libEGL
 # exists); a value mujoco does not know is set aside so that ``import sim`` cannot fail on it, and

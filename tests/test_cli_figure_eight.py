@@ -128,21 +128,31 @@ def test_sigkill_at_random_moments_leaves_nothing_or_the_previous_set_and_a_reru
     assert {o for _, o in outcomes} & {"previous", "nothing"}
 
 
-def test_ctrl_c_says_interrupted_exits_130_and_keeps_the_previous_set(previous, tmp_path):
+@pytest.mark.parametrize("when", ["start-up", "work"])
+def test_ctrl_c_says_interrupted_exits_130_and_keeps_the_previous_set(previous, tmp_path, when):
     prev, duration_s = previous
     work = tmp_path / "kept"
     shutil.copytree(prev, work)
     before = snapshot(work)
     proc = start("--out", work, "--overwrite", "--seed", 1)
-    time.sleep(min(3.0, 0.5 * duration_s))
+    if when == "start-up":  # while the modules import (seconds on a loaded machine)
+        time.sleep(0.5)
+    else:  # inside the run: its staging folder exists
+        deadline = time.time() + 120
+        while not any(n.startswith(".runio-stage") for n in os.listdir(work)):
+            assert time.time() < deadline and proc.poll() is None, proc.communicate()
+            time.sleep(0.02)
+        time.sleep(1.0)
     t0 = time.perf_counter()
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=60)
     latency = time.perf_counter() - t0
-    print(f"Ctrl-C acted in {latency:.2f} s")
+    print(f"Ctrl-C during the {when} acted in {latency:.2f} s")
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr
-    assert stderr.strip().splitlines()[-1] == f"interrupted; nothing written; the previous results in {work} are untouched"
+    last = stderr.strip().splitlines()[-1]
+    assert last == ("interrupted; nothing written" if when == "start-up"
+                    else f"interrupted; nothing written; the previous results in {work} are untouched"), stderr
     assert snapshot(work) == before and not [n for n in os.listdir(work) if n.startswith(".runio-stage")]
     assert latency < 5.0
 

@@ -186,3 +186,20 @@ def test_a_file_another_program_wrote_meanwhile_is_never_replaced_without_overwr
             runio.write_text(run.path("a.txt"), "ours")
             (out / "a.txt").write_text("theirs")
     assert os.listdir(out) == ["a.txt"] and (out / "a.txt").read_text() == "theirs"
+
+
+def test_the_startup_interrupt_handler_is_only_for_commands_and_cli_main_restores_keyboardinterrupt(monkeypatch):
+    import signal
+
+    from runio import cli
+
+    monkeypatch.setattr(sys, "argv", ["pytest"])
+    cli.quiet_interrupt_during_startup()  # imported as a library: no change
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    monkeypatch.setattr(sys, "argv", ["-m"])
+    try:
+        cli.quiet_interrupt_during_startup()  # as while `python -m pkg.cmd` imports pkg
+        assert signal.getsignal(signal.SIGINT) is cli._startup_interrupt
+        assert cli.cli_main(lambda: signal.getsignal(signal.SIGINT) is signal.default_int_handler) == 1  # True -> 1
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
