@@ -81,13 +81,6 @@ def _entity_name(body: str) -> str:
     return body.rstrip("/").split("/")[-1]
 
 
-def _table_to_world(world_T_table: np.ndarray, xy: np.ndarray, z_m: float = 0.0) -> np.ndarray:
-    """Points (P, 3) in the world for table-frame points ``xy`` (P, 2) at height ``z_m`` above the surface."""
-    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-    p = np.column_stack([xy, np.full(len(xy), z_m)])
-    return p @ world_T_table[:3, :3].T + world_T_table[:3, 3]
-
-
 def _frame_indices(t: np.ndarray, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
     """Frame times from ``t[0]`` to ``t[-1]`` at ``rate_hz`` and, for each, the index of the sample at or before it."""
     t = np.asarray(t, dtype=float)
@@ -131,6 +124,36 @@ class _Writer:
         names = [_entity_name(b) for b in self.shapes]
         if len(set(names)) != len(names):
             raise RecordingError(f"body names do not map to distinct entity names: {sorted(self.shapes)}")
+        self._surface = self._table_surface()
+
+    def _table_surface(self) -> tuple[np.ndarray, np.ndarray]:
+        """The simulated table's top as a plane (point, unit normal) in the planner's table frame.
+
+        Paths are in the planner's table frame (``robot.world_T_table``, a belief); the scene
+        shows the plant's table, which the realistic plant moves by up to +-3 mm and tilts
+        (``sim.plant``). Ink put at the belief's height sank under the drawn sheet (worst
+        robustness episode: table 2.1 mm higher, the ink hidden). Without a ``top`` box the
+        belief itself is the surface.
+        """
+        fk = self.robot.forward_kinematics(self.robot.q_centre)
+        for b in self.static:
+            for g in self.shapes[b]:
+                if g.type == "box" and _entity_name(g.name) == "top":
+                    T = self.table_T_world @ fk[b] @ g.body_T_geom
+                    return T[:3, :3] @ [0.0, 0.0, g.size[2]] + T[:3, 3], T[:3, 2] / np.linalg.norm(T[:3, 2])
+        return np.zeros(3), np.array([0.0, 0.0, 1.0])
+
+    def surface_height(self, xy: np.ndarray) -> np.ndarray:
+        """Height (m) of the simulated table's top above the planner's table at table-frame points ``xy`` (P, 2)."""
+        p, n = self._surface
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        return p[2] - ((xy[:, 0] - p[0]) * n[0] + (xy[:, 1] - p[1]) * n[1]) / n[2]
+
+    def on_table(self, xy: np.ndarray, z_m: float = 0.0) -> np.ndarray:
+        """World points (P, 3) ``z_m`` above the simulated table's top at table-frame points ``xy`` (P, 2)."""
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        p = np.column_stack([xy, self.surface_height(xy) + z_m])
+        return p @ self.world_T_table[:3, :3].T + self.world_T_table[:3, 3]
 
     # geometry
     def shapes_static(self, body_path: str, shapes: list["GeomShape"]) -> None:
@@ -184,8 +207,8 @@ class _Writer:
         link7, pen, refill = robot.names.link7_body, robot.names.pen_body, robot.names.refill_body
         world_T_link7 = np.stack([f[link7] for f in fks])
         world_T_tip = world_T_link7 @ robot.link7_T_tip
-        tip_height = world_T_tip[:, :3, 3] @ self.table_T_world[2, :3] + self.table_T_world[2, 3]
-        slide = np.clip(tip_height, -0.010, 0.0)
+        tip_table = world_T_tip[:, :3, 3] @ self.table_T_world[:3, :3].T + self.table_T_world[:3, 3]
+        slide = np.clip(tip_table[:, 2] - self.surface_height(tip_table[:, :2]), -0.010, 0.0)
         time_col = rr.TimeColumn(TIMELINE, duration=np.asarray(t, dtype=float))
         for b in self.moving:
             path = f"{root}/robot/{_entity_name(b)}"
@@ -215,7 +238,7 @@ class _Writer:
 
     def line3d(self, path: str, xy: np.ndarray, color: tuple[int, ...], z_m: float = INK_LIFT_M / 2) -> None:
         """A static line strip on the table surface for table-frame points ``xy`` (P, 2)."""
-        self.rec.log(path, rr.LineStrips3D([_table_to_world(self.world_T_table, xy, z_m)], radii=[LINE_RADIUS_M],
+        self.rec.log(path, rr.LineStrips3D([self.on_table(xy, z_m)], radii=[LINE_RADIUS_M],
                                            colors=[color]), static=True)
 
     def line2d(self, path: str, xy: np.ndarray, color: tuple[int, ...], label: str | None = None) -> None:
@@ -399,7 +422,7 @@ def _log_teaching(w: _Writer, root: str, record: "TeachingRecord", color: tuple[
     w.arm(root, record.t, record.q)
     w.line3d(f"{root}/intended", record.intended, (150, 150, 150))
     w.line3d(f"{root}/hand", record.hand, (230, 170, 120))
-    pts = _table_to_world(w.world_T_table, record.y, INK_LIFT_M)
+    pts = w.on_table(record.y, INK_LIFT_M)
     w.growing_points(f"{root}/recorded", record.t, record.t, pts, color, INK_RADIUS_M, 3)
 
 
@@ -411,7 +434,7 @@ def _log_production(w: _Writer, m: str, res: "DrawingResult", color: tuple[int, 
     t_frames, idx = _frame_indices(res.sim_t, frame_rate_hz)
     w.arm(root, t_frames, res.sim_q[idx])
     w.line3d(f"{root}/commanded", res.commanded, (60, 60, 60))
-    ink = _table_to_world(w.world_T_table, res.drawn, INK_LIFT_M)
+    ink = w.on_table(res.drawn, INK_LIFT_M)
     w.growing_points(f"{root}/ink", t_frames, res.drawn_t, ink, color, INK_RADIUS_M, 3)
     for j in range(res.sim_q.shape[1]):
         w.scalars(f"{root}/joints/q{j + 1}", res.sim_t, res.sim_q[:, j], f"{m} q{j + 1}", jcolors[j])

@@ -301,3 +301,23 @@ def test_time_series_views_open_on_the_whole_recording(recording):
     t_all = np.concatenate([t for _, t in _temporal_chunks(recording)])
     for r in ranges:
         assert r["start"] * 1e-9 <= t_all.min() + 1e-9 and r["end"] * 1e-9 >= t_all.max() - 1.0 / FRAME_RATE_HZ
+
+
+def test_ink_lies_on_the_simulated_table_not_under_its_sheet(inputs, tmp_path):
+    """The realistic plant moves the table off the planner's belief; ink at the belief's height sank under the sheet."""
+    from sim.plant import Plant
+
+    robot = sim.DrawingRobot(plant=Plant(table_dz_m=0.002, table_tilt_rad=(0.004, -0.002)))
+    out = write_recording(tmp_path / "table.rrd", **dict(inputs, robot=robot))
+    fk = robot.forward_kinematics(robot.q_centre)
+    (top,) = [g for g in robot.link_geometry(include_static=True) if g.name.split("/")[-1] == "top"]
+    (sheet,) = [g for g in robot.link_geometry(include_static=True) if g.name.split("/")[-1] == "sheet"]
+    world_T_sheet = fk[sheet.body] @ sheet.body_T_geom
+    sheet_T_world = np.linalg.inv(world_T_sheet)
+    for entity in ("/production/dmp_batch/ink", "/learning/recorded"):
+        pts = np.vstack([np.array(v) for rb in _batches(out, entity, static=False)
+                         for v in rb.column("Points3D:positions").to_pylist() if v])
+        height = pts @ sheet_T_world[:3, :3].T + sheet_T_world[:3, 3]  # in the sheet's frame
+        above = height[:, 2] - sheet.size[2]
+        assert np.all(above > 0.0) and np.all(above < 1e-3), (entity, above.min(), above.max())
+    assert top.size[2] > 0
