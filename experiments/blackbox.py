@@ -49,6 +49,21 @@ class Config:
     #: an evaluation count is reported when the best cost falls below this (m^2)
     target_cost: float = 5e-5
 
+    @property
+    def n_searches(self) -> int:
+        """CMA-ES runs of one study: two arms x initial step sizes x seeds."""
+        return 2 * len(self.sigmas) * len(self.seeds)
+
+
+#: Wall time of one evaluation inside a search (CMA-ES's ask/tell plus a DMP+ rollout of the 501-sample
+#: eight, N = 30), the upper end of what was measured at a load average of 12-14 on 2 cores (3 searches of
+#: 300 evaluations per arm): all 120 parameters 12.7-44 ms (3.0-21 ms with OPENBLAS_NUM_THREADS=1), local
+#: 3.9-6.8 ms; the default run (18 searches of 1500) is then estimated at 9 min, a refusal needs ~7x that.
+#: The rollout alone is 2.1-3.1 ms; the README's 30 s run was on a quieter machine.
+SECONDS_PER_EVALUATION = 2e-2
+#: Default limit on a run's estimated wall time (s); --max-time-s raises it.
+MAX_TIME_S = 3600.0
+
 
 def task(cfg: Config):
     """The learned model, its reproduction and the cost function ``cost(model) -> float``."""
@@ -213,6 +228,8 @@ def main(argv=None) -> int:
     p.add_argument("--out", required=True, help="output folder (new or empty, unless --overwrite)")
     p.add_argument("--overwrite", action="store_true", help="replace a non-empty --out's contents once the run succeeded")
     p.add_argument("--budget", type=int, default=Config.budget, help="cost evaluations per search (default %(default)s)")
+    p.add_argument("--max-time-s", type=float, default=MAX_TIME_S,
+                   help="refuse a run whose estimated wall time is above this (s, default %(default)g)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     return runio.cli_main(lambda: _main(args), errors=(ExperimentError,))
@@ -226,6 +243,9 @@ def _main(args) -> int:
     if args.budget < 50:
         raise ExperimentError(f"--budget must be >= 50 cost evaluations; got {args.budget}")
     cfg = Config(budget=args.budget)
+    # before any work: the searches' evaluations (plus the exact optimum's one rollout per parameter)
+    evaluations = cfg.n_searches * cfg.budget + 2 * 4 * cfg.n_kernels
+    runio.check_limit("wall time", evaluations * SECONDS_PER_EVALUATION, args.max_time_s, unit="s", flag="--max-time-s")
     with runio.RunFolder(args.out, overwrite=args.overwrite, expected_bytes=2e6) as folder:
         res = run(cfg, progress=not args.quiet)
         metrics = metrics_of(res)

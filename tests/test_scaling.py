@@ -152,3 +152,31 @@ def test_scaling_experiment_figure_data():
             assert case["finite"] and case["end_error"] < 1e-2
         if mode != "rotation":
             assert all(c["x_max"] > 0.25 and c["x_min"] > -0.05 for c in cases.values())  # x never flipped
+
+
+def test_update_of_a_final_velocity_model_keeps_it_local():
+    y = np.sin(2 * T)
+    model = DMPPlus(20, final_velocity=True).fit(T, y)
+    seg = y[200:300] + 0.02 * np.sin(np.linspace(0, np.pi, 100)) ** 2
+    new = model.update(T[200:300], seg)
+    others = np.setdiff1d(np.arange(20), new.updated_kernels)
+    assert np.array_equal(new.weights[others], model.weights[others])
+    assert np.max(np.abs(new.rollout()[200:300] - seg)) < 1e-3
+    assert end_velocity(new.rollout()) == pytest.approx(end_velocity(y), abs=0.01)
+    with pytest.raises(DMPError, match="method='position'"):
+        model.update(T[200:300], seg, method="paper")
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(-5.0, 5.0, allow_nan=False), st.floats(-5.0, 5.0, allow_nan=False))
+def test_rotation_scaling_maps_the_shape_exactly_to_any_goal(gx, gy):
+    y = np.column_stack([T, 0.2 * np.sin(np.pi * T)])
+    model = DMPPlus(10, scaling="rotation").fit(T, y)
+    out = model.rollout(goal=[gx, gy])
+    assert np.all(np.isfinite(out))
+    m = scaling_matrix("rotation", y[0], y[-1], y[0], np.array([gx, gy]), np.ptp(y, axis=0))
+    expected = model.rollout() @ m.T
+    assert np.max(np.abs(out - expected)) < 1e-9 * max(1.0, abs(gx), abs(gy))
