@@ -362,7 +362,13 @@ def figure(res: Results, metrics: dict, out: Path) -> None:
           label="commanded")
     a.set(xlabel="period", ylabel="RMS error to the reference [mm]", xticks=j,
           title=f"error per period (spread over periods 2-{cfg.n_before}: {100 * metrics['drawn_spread_before']:.1f} %)")
-    a.legend(fontsize=8)
+    # the bars' own handles showed only the first (blue) bar: say what the colours and the hatch mean
+    from matplotlib.patches import Patch
+
+    a.legend(handles=[Patch(color="C0", label=f"drawn (ink), periods 1-{cfg.n_before}: learned model"),
+                      Patch(color="C1", label=f"drawn (ink), periods {cfg.n_before + 1}-{cfg.n_before + cfg.n_after}: updated model"),
+                      Patch(facecolor="0.85", hatch="//", edgecolor="0.3", label="commanded (light, hatched)")],
+             fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, frameon=False)
     a = ax[1, 1]
     refs = np.where((res.commanded_phase < TWO_PI * cfg.n_before)[:, None],
                     reference_at(res.commanded_phase, res.reference), reference_at(res.commanded_phase, res.corrected))

@@ -112,3 +112,22 @@ def test_figure_eight_figures(monkeypatch, tmp_path):
     assert figure_eight.main(["--out", str(tmp_path / "f"), "--quiet", "--no-recording"]) == 0
     assert len(figs) == 2
     _assert_clean(figs)
+
+
+def test_rhythmic_figure_says_what_the_bar_colours_mean(monkeypatch, tmp_path):
+    """The per-period bars are blue before the correction and orange after; the legend showed only blue."""
+    from matplotlib.colors import to_rgba
+
+    from experiments import rhythmic
+
+    figs, kept = _catch(monkeypatch, rhythmic), []
+    real = rhythmic.save_figure
+    monkeypatch.setattr(rhythmic, "save_figure", lambda fig, path, *a, **k: (kept.append(fig), real(fig, path, *a, **k)))
+    assert rhythmic.main(["--out", str(tmp_path / "r"), "--quiet", "--periods", "2", "1", "--no-recording"]) == 0
+    _assert_clean(figs)
+    (fig,) = kept
+    bars = [ax for ax in fig.axes if ax.patches]
+    (ax,) = bars
+    bar_colours = {to_rgba(p.get_facecolor())[:3] for p in ax.patches}
+    legend_colours = {to_rgba(h.get_facecolor())[:3] for h in ax.get_legend().legend_handles}
+    assert {to_rgba("C0")[:3], to_rgba("C1")[:3]} <= bar_colours & legend_colours
