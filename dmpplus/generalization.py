@@ -55,6 +55,9 @@ def rotation_onto(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """
     d = a.shape[0]
     c = float(a @ b)
+    if d == 2:  # cos and sin of the angle directly: exact to rounding at every angle, the other side included
+        sn = float(a[0] * b[1] - a[1] * b[0])
+        return np.array([[c, -sn], [sn, c]])
     if c > -1.0 + 1e-9:
         k = np.outer(b, a) - np.outer(a, b)
         return np.eye(d) + k + (k @ k) / (1.0 + c)
