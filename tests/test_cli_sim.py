@@ -136,7 +136,7 @@ def test_files_of_sim_and_experiments_have_the_one_mode(drawn, tmp_path):
 
 
 def test_ctrl_c_in_a_long_drawing_acts_within_seconds_without_a_traceback(tmp_path):
-    u = np.linspace(0.0, 2 * np.pi, 3001)  # 60 s at 50 Hz: several seconds of simulation
+    u = np.linspace(0.0, 2 * np.pi, 10001)  # 200 s at 50 Hz: seconds of IK and simulation, even on an idle machine
     path = tmp_path / "long.npy"
     np.save(path, 0.05 * np.column_stack([np.cos(u) - 1.0, np.sin(u)]))
     out = tmp_path / "o"
@@ -146,13 +146,13 @@ def test_ctrl_c_in_a_long_drawing_acts_within_seconds_without_a_traceback(tmp_pa
     while not any(n.startswith(".runio-stage") for n in (os.listdir(out) if out.is_dir() else [])):
         assert time.time() < deadline and proc.poll() is None, proc.communicate()
         time.sleep(0.02)
-    time.sleep(1.0)  # inside the build or the simulation
+    time.sleep(1.0)  # inside the build, the IK or the simulation
     t0 = time.perf_counter()
     proc.send_signal(signal.SIGINT)
     _, stderr = proc.communicate(timeout=120)
     latency = time.perf_counter() - t0
     print(f"sim.draw Ctrl-C acted in {latency:.2f} s")
-    assert proc.returncode == 130, stderr
+    assert proc.returncode == 130, (proc.returncode, stderr)  # -2 would mean it had finished and was exiting
     assert "Traceback" not in stderr and stderr.strip().splitlines()[-1] == "interrupted; nothing written"
     assert not out.exists()
     assert latency < 5.0
