@@ -225,12 +225,9 @@ def figure(res: dict, metrics: dict, out) -> None:
 
 def recording(res: dict, path) -> None:
     """Rerun recording: the arm drawing both paths, the inks and the zone, on the table."""
-    import uuid
-
-    import rerun as rr
     import rerun.blueprint as rrb
 
-    from .recording import TIMELINE, _joint_colors, _log_production, _Writer
+    from .recording import TIMELINE, _joint_colors, _log_production, _Writer, write_rrd
 
     accumulate = rrb.VisibleTimeRange(TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
                                       end=rrb.TimeRangeBoundary.cursor_relative())
@@ -247,26 +244,21 @@ def recording(res: dict, path) -> None:
         rrb.TimePanel(timeline=TIMELINE, state="expanded"),
         collapse_panels=False,
     )
-    # Recorded in memory, then written by runio: a full disk or an unwritable folder is then an
-    # OSError naming the file (rerun's own file sink reported it as "File-writer thread shut down
-    # prematurely", a RuntimeError with a traceback), and the file appears whole or not at all.
-    rec = rr.RecordingStream("dmpplus_coupling", recording_id=uuid.uuid4())
-    memory = rec.memory_recording()
-    rec.send_blueprint(blueprint, make_active=True, make_default=True)
-    w = _Writer(rec, res["robot"])
-    w.scene()
-    ang = np.linspace(0, 2 * np.pi, 100)
-    c, r = res["zone"].center, res["cfg"].zone_radius_m
-    w.line3d("world/no_ink_zone", np.column_stack([c[0] + r * np.cos(ang), c[1] + r * np.sin(ang)]), (220, 40, 40))
-    mg = r + res["cfg"].margin_m
-    w.line3d("world/no_ink_margin", np.column_stack([c[0] + mg * np.cos(ang), c[1] + mg * np.sin(ang)]), (240, 150, 150))
-    jcolors = _joint_colors()
-    for m, color in (("nominal", (120, 120, 120)), ("avoiding", (40, 110, 220))):
-        _log_production(w, m, res["drawings"][m], color, res["cfg"].frame_rate_hz, jcolors)
-    rec.flush()
-    data = memory.drain_as_bytes()
-    rec.disconnect()
-    runio.write_bytes(path, data)
+    def log(rec) -> None:
+        w = _Writer(rec, res["robot"])
+        w.scene()
+        ang = np.linspace(0, 2 * np.pi, 100)
+        c, r = res["zone"].center, res["cfg"].zone_radius_m
+        w.line3d("world/no_ink_zone", np.column_stack([c[0] + r * np.cos(ang), c[1] + r * np.sin(ang)]), (220, 40, 40))
+        mg = r + res["cfg"].margin_m
+        w.line3d("world/no_ink_margin", np.column_stack([c[0] + mg * np.cos(ang), c[1] + mg * np.sin(ang)]),
+                 (240, 150, 150))
+        jcolors = _joint_colors()
+        for m, color in (("nominal", (120, 120, 120)), ("avoiding", (40, 110, 220))):
+            _log_production(w, m, res["drawings"][m], color, res["cfg"].frame_rate_hz, jcolors)
+
+    # in memory, then written by runio (write_rrd): a full disk is one OSError naming the file
+    write_rrd(path, "dmpplus_coupling", log, blueprint, make_active=True)
 
 
 def write_outputs(res: dict, out, run_id: str | None = None) -> dict:

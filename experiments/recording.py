@@ -23,11 +23,10 @@ Arrays of samples are ``(P, D)``: P samples, D dimensions.
 from __future__ import annotations
 
 import os
-import tempfile
 import uuid
 from collections import defaultdict
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 import rerun as rr
@@ -35,11 +34,13 @@ import rerun.blueprint as rrb
 from rerun.encodings import AbsoluteTimeRange
 from scipy.spatial.transform import Rotation
 
+import runio
+
 if TYPE_CHECKING:
     from sim import DrawingResult, DrawingRobot, GeomShape
     from sim.teaching import TeachingRecord
 
-__all__ = ["write_recording", "recording_entities", "RecordingError", "METHOD_COLORS"]
+__all__ = ["write_recording", "write_rrd", "recording_entities", "RecordingError", "METHOD_COLORS"]
 
 TIMELINE = "time"
 #: 1 inside the updated window, 0 outside, from the recording's first to its last time (see ``_Writer.window_first``)
@@ -65,6 +66,34 @@ _FLIP_Y = rr.Transform3D(scale=[1.0, -1.0, 1.0])
 
 class RecordingError(ValueError):
     """The inputs of a recording are inconsistent; the message says which and what was expected."""
+
+
+# -- writing a file ------------------------------------------------------------------------
+def write_rrd(path: str | os.PathLike[str], app_id: str, log: Callable[[rr.RecordingStream], None],
+              blueprint: rrb.Blueprint | None = None, *, make_active: bool = False) -> Path:
+    """Build a recording in memory with ``log(rec)``, then write its bytes to ``path`` with :func:`runio.write_bytes`.
+
+    Rerun's file sink (``RecordingStream.save``) writes from a thread of its own: a full disk or a
+    file-size limit surfaced as "RuntimeError: File-writer thread shut down prematurely" plus
+    rerun's own log lines on stderr, and the file name was lost. Kept in memory (a few MB for
+    these experiments), the data go to disk in one ``write``: a failure is the ``OSError``
+    naming ``path`` (``runio.cli_main`` prints "cannot write ...; nothing written"), and the
+    file appears whole or not at all (temporary file, fsync, ``os.replace``).
+
+    ``blueprint`` is stored as the default blueprint, as ``save(path, default_blueprint=...)``
+    did; ``make_active`` also makes it the active one (a viewer's edited layout is replaced).
+    """
+    rec = rr.RecordingStream(app_id, recording_id=uuid.uuid4())
+    try:
+        memory = rec.memory_recording()
+        if blueprint is not None:
+            rec.send_blueprint(blueprint, make_active=make_active, make_default=True)
+        log(rec)
+        rec.flush()
+        data = memory.drain_as_bytes()
+    finally:
+        rec.disconnect()
+    return runio.write_bytes(path, data)
 
 
 # -- small pure helpers --------------------------------------------------------------------
@@ -348,8 +377,8 @@ def write_recording(
 
     ``demo`` (P, 2) and ``adapted`` (P', 2) are table-frame paths (m) at ``demo_t``, ``adapted_t``;
     ``rollouts[m]`` (P, 2) is method ``m``'s commanded path on ``demo_t``; ``forcing[name]`` is
-    ``(t (P',), f (P', 2))``. The file is written to a temporary file in the same folder and
-    moved into place, so a reader never sees half a recording.
+    ``(t (P',), f (P', 2))``. The recording is built in memory and written by :func:`write_rrd`:
+    a reader never sees half a recording, and a full disk is an ``OSError`` naming ``path``.
     """
     out = Path(path)
     if not out.parent.is_dir():
@@ -370,12 +399,9 @@ def write_recording(
     methods = list(productions)
     colors = {m: _method_color(m, i) for i, m in enumerate(methods)}
 
-    rec = rr.RecordingStream(app_id, recording_id=uuid.uuid4())
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
-    os.close(fd)
-    try:
-        t_span = _time_span(learning, adaptation, productions, forcing, (w0, w1))
-        rec.save(tmp, default_blueprint=_blueprint(methods, (w0, w1), robot.world_T_table, t_span))
+    t_span = _time_span(learning, adaptation, productions, forcing, (w0, w1))
+
+    def log(rec: rr.RecordingStream) -> None:
         w = _Writer(rec, robot)
         w.window_first(t_span, (w0, w1))
         w.scene()
@@ -392,17 +418,8 @@ def write_recording(
             for k, axis in enumerate("xy"):
                 w.scalars(f"forcing/{axis}/{name}", ft, np.asarray(f)[:, k], f"{name} {axis}", shade,
                           width=0.75 if target else 1.5)
-        rec.flush()
-        rec.disconnect()
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it owner-only; the recording is an ordinary output
-        os.replace(tmp, out)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return out
+
+    return write_rrd(out, app_id, log, _blueprint(methods, (w0, w1), robot.world_T_table, t_span))
 
 
 def _time_span(learning: "TeachingRecord", adaptation: "TeachingRecord", productions: dict[str, "DrawingResult"],

@@ -321,3 +321,46 @@ def test_ink_lies_on_the_simulated_table_not_under_its_sheet(inputs, tmp_path):
         above = height[:, 2] - sheet.size[2]
         assert np.all(above > 0.0) and np.all(above < 1e-3), (entity, above.min(), above.max())
     assert top.size[2] > 0
+
+
+def test_a_full_disk_while_writing_the_recording_is_one_clean_line(tmp_path):
+    """rhythmic with 2 + 1 periods under a 1 MB file-size limit (RLIMIT_FSIZE: EFBIG, as a full disk gives ENOSPC).
+
+    The figure (~0.3 MB) and paths.npz (~0.46 MB) fit; the ~5 MB recording does not. Through rerun's file sink
+    this was "phase 'outputs' failed: RuntimeError: File-writer thread shut down prematurely" plus rerun's own
+    log lines; built in memory and written by runio it is one line naming the file, and nothing is left.
+    """
+    import resource
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    env = dict(os.environ, PYTHONPATH=str(root), MUJOCO_GL="egl", OPENBLAS_NUM_THREADS="1")
+    out = tmp_path / "o"
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (1_000_000, 1_000_000))
+
+    p = subprocess.run([sys.executable, "-m", "experiments.rhythmic", "--out", str(out), "--periods", "2", "1",
+                        "--quiet"], cwd=root, env=env, capture_output=True, text=True, timeout=120, preexec_fn=limit)
+    assert p.returncode == 1, p.stderr
+    assert p.stderr.strip().splitlines() == [
+        f"error: cannot write {out}/rhythmic.rrd: File too large (errno EFBIG); nothing written"], p.stderr
+    assert not out.exists()
+
+
+def test_write_rrd_leaves_nothing_when_logging_fails(tmp_path):
+    import rerun as rr
+
+    from experiments.recording import write_rrd
+
+    def log(rec):
+        rec.log("x", rr.Points3D([[0.0, 0.0, 0.0]]))
+        raise RecordingError("bad input")
+
+    with pytest.raises(RecordingError, match="bad input"):
+        write_rrd(tmp_path / "x.rrd", "t", log)
+    assert os.listdir(tmp_path) == []
+    ok = write_rrd(tmp_path / "y.rrd", "t", lambda rec: rec.log("x", rr.Points3D([[0.0, 0.0, 1.0]])))
+    assert os.listdir(tmp_path) == ["y.rrd"] and recording_entities(ok).get("/x") == 1
