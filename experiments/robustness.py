@@ -304,11 +304,20 @@ def figure(episodes: list[dict], path: Path) -> None:
     ok = [r for r in episodes if r["status"] == "ok"]
     if not ok:
         raise ExperimentError("no episode finished; nothing to plot")
+
+    def ecdf(values) -> tuple[np.ndarray, np.ndarray]:
+        """Empirical CDF as step vertices: 0 up to the smallest value, then k/n from the k-th smallest on (n values).
+
+        The leading (x_1, 0) makes the first riser start at 0; without it the curve began at 1/n.
+        """
+        x = np.sort(np.asarray(values, dtype=float))
+        return np.concatenate([x[:1], x]), np.arange(len(x) + 1) / len(x)
+
     col = _colors()
     fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
     for m in METHODS:
-        x = np.sort([r["methods"][m]["drawn_rms_mm"] for r in ok])
-        ax[0].step(x, np.arange(1, len(x) + 1) / len(x), where="post", color=col[m], lw=1.6, label=LABELS[m])
+        ax[0].step(*ecdf([r["methods"][m]["drawn_rms_mm"] for r in ok]), where="post", color=col[m], lw=1.6,
+                   label=LABELS[m])
     ax[0].set(xscale="log", xlabel="ink RMS error to the adapted demonstration [mm]", ylabel="fraction of episodes",
               title=f"ECDF of the drawn error ({len(ok)} episodes)")
     ax[0].xaxis.set_major_locator(ticker.FixedLocator([0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10, 20]))
@@ -317,8 +326,7 @@ def figure(episodes: list[dict], path: Path) -> None:
     ax[0].set_ylim(0, 1.02)
     ax[0].legend(fontsize=8, loc="lower right")
     for (name, num, den, bound), c in zip(CLAIMS, ("C1", "C0", "C3")):
-        x = np.sort([r["claims"][name]["ratio"] for r in ok])
-        ax[1].step(x, np.arange(1, len(x) + 1) / len(x), where="post", color=c, lw=1.6,
+        ax[1].step(*ecdf([r["claims"][name]["ratio"] for r in ok]), where="post", color=c, lw=1.6,
                    label=f"{LABELS[num]} / {LABELS[den]} (bound {bound:g})")
     for bound in sorted({b for *_, b in CLAIMS}):
         ax[1].axvline(bound, color="0.4", ls=":", lw=1)
@@ -329,7 +337,7 @@ def figure(episodes: list[dict], path: Path) -> None:
         sel = [r for r in ok if r["drawn"]["lobe"] == lobe]
         ax[2].scatter([r["drawn"]["lobe_scale"] for r in sel], [r["claims"][CLAIMS[0][0]]["ratio"] for r in sel],
                       marker=marker, s=22, facecolors="none", edgecolors="C1" if lobe == "right" else "C4", label=f"{lobe} lobe")
-    ax[2].axhline(CLAIMS[0][3], color="C1", ls=":", lw=1)
+    ax[2].axhline(CLAIMS[0][3], color="C1", ls=":", lw=1, label=f"bound {CLAIMS[0][3]:g}")
     ax[2].set(yscale="log", xlabel="lobe scale (redrawn size / original)", ylabel="update / batch DMP+ (drawn MSE)",
               title="Algorithm 1 against batch DMP+, by adaptation")
     ax[2].legend(fontsize=8)

@@ -131,3 +131,47 @@ def test_rhythmic_figure_says_what_the_bar_colours_mean(monkeypatch, tmp_path):
     bar_colours = {to_rgba(p.get_facecolor())[:3] for p in ax.patches}
     legend_colours = {to_rgba(h.get_facecolor())[:3] for h in ax.get_legend().legend_handles}
     assert {to_rgba("C0")[:3], to_rgba("C1")[:3]} <= bar_colours & legend_colours
+
+
+def _robustness_records(n_ok: int = 7) -> list[dict]:
+    """Fabricated episode lines with the fields ``robustness.figure`` reads (and one failed episode)."""
+    from experiments import robustness as rb
+
+    rng = np.random.default_rng(3)
+    recs = []
+    for i in range(n_ok):
+        rms = dict(zip(rb.METHODS, 0.1 * np.exp(rng.normal(size=len(rb.METHODS)))))
+        recs.append({"status": "ok", "index": i,
+                     "methods": {m: {"drawn_rms_mm": float(v)} for m, v in rms.items()},
+                     "claims": {name: {"ratio": float(rms[num] ** 2 / rms[den] ** 2)} for name, num, den, _ in rb.CLAIMS},
+                     "drawn": {"lobe": rb.LOBES[i % len(rb.LOBES)], "lobe_scale": float(0.8 + 0.05 * i)}})
+    return recs + [{"status": "failed", "index": n_ok}]
+
+
+def test_robustness_ecdfs_start_at_zero_and_every_line_is_in_a_legend(monkeypatch, tmp_path):
+    """The ECDF steps began at 1/n, not 0, and the third panel's dotted bound had no legend entry."""
+    from experiments import robustness as rb
+
+    figs, kept = _catch(monkeypatch, rb), []
+    real = rb.save_figure  # _catch's: draws, checks the legends, saves
+    monkeypatch.setattr(rb, "save_figure", lambda fig, path, *a, **k: (kept.append(fig), real(fig, path, *a, **k)))
+    recs = _robustness_records(7)
+    rb.figure(recs, tmp_path / "robustness.png")
+    assert (tmp_path / "robustness.png").stat().st_size > 10_000
+    _assert_clean(figs)
+    (fig,) = kept
+    ecdf_ax, claims_ax, scatter_ax = fig.axes
+    ok = [r for r in recs if r["status"] == "ok"]
+    for ax, values in ((ecdf_ax, [[r["methods"][m]["drawn_rms_mm"] for r in ok] for m in rb.METHODS]),
+                       (claims_ax, [[r["claims"][name]["ratio"] for r in ok] for name, *_ in rb.CLAIMS])):
+        steps = [ln for ln in ax.get_lines() if ln.get_linestyle() == "-"]
+        assert len(steps) == len(values)
+        for ln, v in zip(steps, values):
+            x, y = np.asarray(ln.get_xdata(), float), np.asarray(ln.get_ydata(), float)
+            np.testing.assert_allclose(y, np.arange(len(v) + 1) / len(v))  # 0, 1/n, ..., 1
+            np.testing.assert_array_equal(x, np.sort(v)[np.r_[0, 0:len(v)]])  # the riser to 1/n at the smallest
+    labels = scatter_ax.get_legend_handles_labels()[1]
+    dotted = [ln for ln in scatter_ax.get_lines() if ln.get_linestyle() == ":"]
+    assert len(dotted) == 1 and dotted[0].get_label() in labels
+    assert f"bound {rb.CLAIMS[0][3]:g}" in labels
+    assert all(ln.get_label() in labels for ln in scatter_ax.get_lines() + list(scatter_ax.collections))
