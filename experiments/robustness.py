@@ -323,16 +323,19 @@ def figure(episodes: list[dict], path: Path) -> None:
     ax[0].xaxis.set_major_locator(ticker.FixedLocator([0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10, 20]))
     ax[0].xaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
     ax[0].xaxis.set_minor_formatter(ticker.NullFormatter())
-    ax[0].set_ylim(0, 1.02)
-    ax[0].legend(fontsize=8, loc="lower right")
+    # the steps rise from 0 at the bottom across the whole width: the legends go in a band above 1
+    headroom = (0.0, 1.36)
+    fractions = np.linspace(0.0, 1.0, 6)
+    ax[0].set(ylim=headroom, yticks=fractions)
+    ax[0].legend(fontsize=8, loc="upper left")
     for (name, num, den, bound), c in zip(CLAIMS, ("C1", "C0", "C3")):
         ax[1].step(*ecdf([r["claims"][name]["ratio"] for r in ok]), where="post", color=c, lw=1.6,
                    label=f"{LABELS[num]} / {LABELS[den]} (bound {bound:g})")
     for bound in sorted({b for *_, b in CLAIMS}):
         ax[1].axvline(bound, color="0.4", ls=":", lw=1)
     ax[1].set(xscale="log", xlabel="ratio of drawn MSE", ylabel="fraction of episodes",
-              title="ECDF of the claim ratios (dotted: the bounds 0.5, 1.15)", ylim=(0, 1.02))
-    ax[1].legend(fontsize=7, loc="lower right")
+              title="ECDF of the claim ratios (dotted: the bounds 0.5, 1.15)", ylim=headroom, yticks=fractions)
+    ax[1].legend(fontsize=7, loc="upper left")
     for lobe, marker in zip(LOBES, ("o", "s")):
         sel = [r for r in ok if r["drawn"]["lobe"] == lobe]
         ax[2].scatter([r["drawn"]["lobe_scale"] for r in sel], [r["claims"][CLAIMS[0][0]]["ratio"] for r in sel],

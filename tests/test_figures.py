@@ -138,9 +138,10 @@ def _robustness_records(n_ok: int = 7) -> list[dict]:
     from experiments import robustness as rb
 
     rng = np.random.default_rng(3)
+    typical_mm = {"dmpplus_update": 0.5, "dmpplus_batch": 1.0, "dmp_batch": 5.0}  # as in a 4-episode run
     recs = []
     for i in range(n_ok):
-        rms = dict(zip(rb.METHODS, 0.1 * np.exp(rng.normal(size=len(rb.METHODS)))))
+        rms = {m: typical_mm[m] * float(np.exp(0.3 * rng.normal())) for m in rb.METHODS}
         recs.append({"status": "ok", "index": i,
                      "methods": {m: {"drawn_rms_mm": float(v)} for m, v in rms.items()},
                      "claims": {name: {"ratio": float(rms[num] ** 2 / rms[den] ** 2)} for name, num, den, _ in rb.CLAIMS},
