@@ -37,7 +37,7 @@ from . import _validation as v
 from . import quaternion as quat
 from .dynamics import node_tolerance, phase
 from .errors import DMPError
-from .io import MAX_FILE_BYTES, _path, atomic_write_text, model_from_dict, model_to_dict, register_format
+from .io import atomic_write_text, load_model, model_from_dict, model_to_dict, register_format
 from .kernels import truncation_radius
 from .model import DMPPlus
 
@@ -452,25 +452,7 @@ class CartesianDMPPlus:
     @v.keyword_checked
     def load(cls, path) -> "CartesianDMPPlus":
         """Read a file written by :meth:`save`, checked field by field (as :mod:`dmpplus.io` checks its parts)."""
-        path = _path(path, "load a CartesianDMPPlus model")
-        if not path.is_file():
-            raise DMPError(f"no model file at {path}")
-        try:
-            size = path.stat().st_size
-            if size > MAX_FILE_BYTES:
-                raise DMPError(f"{path} is {size / 2**20:.0f} MiB; a dmpplus model file is at most {MAX_FILE_BYTES >> 20} MiB")
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise DMPError(f"cannot read {path}: {exc.strerror or exc}") from None
-        except UnicodeDecodeError as exc:
-            raise DMPError(f"{path} is not a readable CartesianDMPPlus file (not UTF-8 text: {exc})") from None
-        try:
-            data = json.loads(text, parse_constant=_no_constants)
-        except ValueError as exc:
-            raise DMPError(f"{path} is not a readable CartesianDMPPlus file (invalid JSON: {exc})") from None
-        except RecursionError:
-            raise DMPError(f"{path} is not a CartesianDMPPlus file (JSON nested too deeply)") from None
-        return cls.from_dict(data, str(path))
+        return load_model(path, expected=cls)  # dmpplus.io reads and checks the file, then from_dict
 
     @classmethod
     def from_dict(cls, data, source: str = "the data") -> "CartesianDMPPlus":
@@ -519,9 +501,6 @@ class CartesianDMPPlus:
         model.position, model._rot, model._q = position, rot, qs
         return model
 
-
-def _no_constants(name: str):
-    raise ValueError(f"{name} is not allowed in a model file")
 
 
 @dataclass(frozen=True)

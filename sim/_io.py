@@ -8,39 +8,21 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-from runio import FILE_MODE
-from runio.write import with_filename
+from runio.write import atomic_write as _runio_atomic_write
 
 __all__ = ["atomic_write", "write_json_atomic", "write_npz_atomic"]
 
 
 def atomic_write(path: str | os.PathLike[str], write: Callable[[Any], None], *, binary: bool = True) -> Path:
-    """Write ``path`` atomically: ``write(fileobj)`` fills a temp file that then replaces ``path``."""
+    """Write ``path`` atomically (:func:`runio.write.atomic_write`), making its folder first."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb" if binary else "w") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, FILE_MODE)  # mkstemp makes it owner-only
-        os.replace(tmp, path)
-    except BaseException as exc:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        if isinstance(exc, OSError):
-            raise with_filename(exc, path, tmp) from None
-        raise
-    return path
+    return _runio_atomic_write(path, write, binary=binary)
 
 
 def _strict(obj: Any) -> Any:
