@@ -1,6 +1,7 @@
 """Monte Carlo over the whole learning -> adaptation -> production pipeline, on Dask distributed.
 
-``python -m experiments.robustness --out DIR [--episodes 64] [--workers N] [--scheduler ADDRESS] [--resume] [--seed S]``
+``python -m experiments.robustness --out DIR [--episodes 64] [--workers N] [--scheduler ADDRESS] [--resume] [--seed S]
+[--max-cpu-hours 2]``
 
 Each episode draws, from ``numpy.random.default_rng([seed, index])`` and nothing else:
 
@@ -32,14 +33,25 @@ error, re-run in this process), written as one set by ``runio.RunFolder`` (with 
 While the study runs, each finished episode is appended to ``episodes.partial.jsonl`` in DIR;
 ``--resume`` keeps the episodes already in ``episodes.jsonl`` and in that journal (an
 interrupted study), and runs the rest.
+
+Refusals, before any work and before anything is written in DIR (one line, exit 2): a
+``--scheduler`` that is not ``[tcp|tls|ws|wss|ucx]://host:port`` or that cannot be reached within
+``CONNECT_TIMEOUT_S`` (it is connected to before DIR is touched), ``--workers`` above
+``MAX_WORKERS_PER_CORE`` x the cores, and a study whose estimated CPU time
+(``CPU_S_PER_EPISODE`` per episode, an estimate) exceeds ``--max-cpu-hours``. A LocalCluster
+never has more workers than episodes to run. Ctrl-C ends with exit 130, the staging folder
+removed and the journal of the finished episodes kept for ``--resume`` (the message says so).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
+import math
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -47,6 +59,7 @@ from pathlib import Path
 import numpy as np
 
 import runio
+from runio.errors import Terminated
 
 from ._common import ExperimentError, loadavg, markdown_table, save_figure
 from .figure_eight import DEFAULT_CONTROL, LABELS, LOBES, METHODS, PLANTS, Config
@@ -71,8 +84,17 @@ PERSON_RANGES = {
     "duration_s": (8.0, 12.0),
     "partial_slowdown": (1.0, 1.5),
 }
-#: how long to try to reach an existing --scheduler (s)
-CONNECT_TIMEOUT_S = 10
+#: how long to try to reach an existing --scheduler (s), before anything is written in --out
+CONNECT_TIMEOUT_S = 3
+#: address schemes of distributed's comms that reach another process (``inproc://`` does not), all host:port
+SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+#: --workers above this many per core is refused (a LocalCluster of one-thread processes gains nothing past it)
+MAX_WORKERS_PER_CORE = 4
+#: CPU seconds per episode, an estimate: 226 CPU-s for the README's 64-episode study (3.5 s each;
+#: median 3.3 over 192 more), two teachings and three 1 kHz drawings; the worst-episode recording is one more
+CPU_S_PER_EPISODE = 3.5
+#: default of --max-cpu-hours
+MAX_CPU_HOURS = 2.0
 SCALE_SMALLER = (0.5, 0.85)
 SCALE_LARGER = (1.15, 1.3)
 
@@ -340,28 +362,86 @@ def figure(episodes: list[dict], path: Path) -> None:
 
 
 # ---------------------------------------------------------------- the study
-def _client(workers: int, scheduler: str | None):
-    """A Dask client: on ``scheduler`` if given, else on a new LocalCluster of ``workers`` one-thread processes."""
+def check_scheduler_address(address: str) -> str:
+    """``address`` if it is a Dask scheduler address another process can reach: ``scheme://host:port``
+    (``SCHEDULER_SCHEMES``; ``host:port`` means tcp, as in ``distributed.comm.parse_address``), port 1-65535."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    want = "expected a Dask scheduler address such as tcp://127.0.0.1:8786 (scheme " + "/".join(SCHEDULER_SCHEMES) + ")"
+    text = address.strip()
+    try:
+        scheme, loc = parse_address(text, strict=False)
+        if scheme not in SCHEDULER_SCHEMES:
+            raise ValueError(f"scheme {scheme!r} does not reach another process")
+        host, port = parse_host_port(loc)
+        if not host or not isinstance(port, int) or not 1 <= port <= 65535:
+            raise ValueError(f"host {host!r}, port {port!r}")
+    except (ValueError, TypeError) as exc:
+        raise ExperimentError(f"--scheduler {address!r} is not a scheduler address ({exc}); {want}") from None
+    return text
+
+
+def connect(scheduler: str, timeout_s: float | None = None):
+    """A Dask client on the running scheduler at ``scheduler``; refused (``ExperimentError``) after ``timeout_s``."""
+    from dask.distributed import Client
+
+    timeout_s = CONNECT_TIMEOUT_S if timeout_s is None else timeout_s
+    try:
+        return Client(scheduler, timeout=f"{timeout_s}s")
+    except OSError as exc:
+        raise ExperimentError(f"--scheduler {scheduler}: cannot connect within {timeout_s:g} s ({exc}); "
+                              "expected a running Dask scheduler") from None
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while the worker processes start: they inherit ``SIG_IGN`` (kept through exec, and
+    Python then installs no ``KeyboardInterrupt`` handler), so a Ctrl-C, which the terminal sends to the
+    whole process group, interrupts this process only, which then closes the cluster cleanly (no
+    worker killed mid-message, no leaked semaphores). Limitation: a Ctrl-C during the cluster's start
+    itself (a few seconds) is lost; the next one works. (Blocking SIGINT with ``pthread_sigmask``
+    instead does not reach the workers: tried, they still got it.)"""
+    try:
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: signals are not ours to change
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+def _local_cluster(workers: int):
+    """A new LocalCluster of ``workers`` one-thread processes and its client; on any failure
+    (an interrupt included) what was started is closed again."""
     from dask.distributed import Client, LocalCluster
 
-    if scheduler:
-        try:
-            return Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s"), None
-        except OSError as exc:
-            raise ExperimentError(f"--scheduler {scheduler}: cannot connect ({exc}); expected a running Dask scheduler") from None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                           scheduler_port=0, silence_logs=logging.ERROR)
-    return Client(cluster), cluster
+    started = []
+    try:
+        with _sigint_ignored():
+            started.append(LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                                        scheduler_port=0, silence_logs=logging.ERROR))
+            started.append(Client(started[0]))
+    except BaseException:
+        for thing in reversed(started):
+            thing.close()
+        raise
+    cluster, client = started
+    return client, cluster
 
 
 def run_study(out: Path, stage: Path, episodes: int, seed: int = 0, workers: int = 2, scheduler: str | None = None,
               resume: bool = False, plant: str = "realistic", control: str | None = None,
-              progress: bool = True, record_worst: bool = True, run_id: str | None = None) -> dict:
+              progress: bool = True, record_worst: bool = True, run_id: str | None = None, client=None) -> dict:
     """Run (or continue) the study whose folder is ``out``, writing its outputs into ``stage``.
 
     ``out`` holds the previous complete set (``episodes.jsonl``) and the journal of the study in
     progress (``JOURNAL``, appended as episodes finish, so an interrupted study can resume);
-    ``stage`` is the run's staging folder (``runio.RunFolder``). Returns the summary.
+    ``stage`` is the run's staging folder (``runio.RunFolder``). ``client``: a connected client
+    (``connect``), left open for the caller; else ``scheduler`` is connected to here, or a
+    LocalCluster of ``min(workers, episodes to run)`` processes is started. A journal that holds no
+    episode when the study fails or is interrupted is removed. Returns the summary.
     """
     from dask.distributed import as_completed
     from tqdm import tqdm
@@ -376,12 +456,17 @@ def run_study(out: Path, stage: Path, episodes: int, seed: int = 0, workers: int
     todo = [i for i in range(episodes) if i not in done]
     # the journal starts with the kept episodes, then takes each new one as it finishes
     runio.write_text(journal, "".join(_line(done[i]) for i in sorted(done)))
-    client = cluster = None
+    own_client = cluster = None
     bar = tqdm(total=len(todo), desc="robustness", unit="episode", disable=not progress)
     n_workers = 0
     try:
         if todo:
-            client, cluster = _client(workers, scheduler)
+            if client is None:
+                if scheduler:
+                    client = own_client = connect(scheduler)
+                else:
+                    own_client, cluster = _local_cluster(min(workers, len(todo)))
+                    client = own_client
             n_workers = len(client.scheduler_info(n_workers=-1)["workers"])
             futures = client.map(run_episode, [seed] * len(todo), todo, [plant] * len(todo), [control] * len(todo), pure=False)
             n_failed = 0
@@ -394,10 +479,15 @@ def run_study(out: Path, stage: Path, episodes: int, seed: int = 0, workers: int
                     n_failed += rec["status"] != "ok"
                     bar.update()
                     bar.set_postfix(failed=n_failed)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            if journal.exists() and not journal.read_text(encoding="utf-8").strip():
+                journal.unlink()  # no episode to keep: leave the folder as it was
+        raise
     finally:
         bar.close()
-        if client is not None:
-            client.close()
+        if own_client is not None:
+            own_client.close()
         if cluster is not None:
             cluster.close()
     study_s = time.perf_counter() - t0
@@ -458,18 +548,46 @@ def main(argv=None) -> int:
     p.add_argument("--control", choices=("servo", "computed_torque"), default=None,
                    help="arm control (default: the plant's, as in the main job: experiments.figure_eight.DEFAULT_CONTROL)")
     p.add_argument("--no-recording", action="store_true", help="skip the Rerun recording of the worst episode")
+    p.add_argument("--max-cpu-hours", type=float, default=MAX_CPU_HOURS,
+                   help=f"refuse a study whose estimated CPU time ({CPU_S_PER_EPISODE:g} CPU-s per episode, "
+                        "an estimate) exceeds this (default %(default)s h)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     return runio.cli_main(lambda: _main(args), errors=(ExperimentError,))
 
 
+def _journal_episodes(out: Path) -> int:
+    """How many complete episode lines the journal in ``out`` holds (0 if none)."""
+    try:
+        lines = (out / JOURNAL).read_text(encoding="utf-8").splitlines()
+    except OSError:
+        return 0
+    n = 0
+    for line in lines:
+        with contextlib.suppress(json.JSONDecodeError):
+            n += bool(line.strip()) and isinstance(json.loads(line), dict)
+    return n
+
+
 def _main(args) -> int:
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     workers = cores if args.workers is None else args.workers
+    if not args.out.strip():
+        raise ExperimentError("--out is empty; expected a folder path such as out/run1")
     if args.episodes < 1:
         raise ExperimentError(f"--episodes must be >= 1; got {args.episodes}")
     if workers < 1:
         raise ExperimentError(f"--workers must be >= 1; got {workers}")
+    cap = MAX_WORKERS_PER_CORE * cores
+    if workers > cap:
+        raise ExperimentError(f"--workers {workers} is more than {MAX_WORKERS_PER_CORE} per core ({cap} on this "
+                              f"machine's {cores} cores); expected 1 to {cap}")
+    if not (math.isfinite(args.max_cpu_hours) and args.max_cpu_hours > 0):
+        raise ExperimentError(f"--max-cpu-hours must be a positive number; got {args.max_cpu_hours}")
+    runs = args.episodes + (0 if args.no_recording else 1)  # the worst episode is run again to record it
+    runio.check_limit(f"CPU time (an estimate: {CPU_S_PER_EPISODE:g} CPU-s per episode x {runs})",
+                      CPU_S_PER_EPISODE * runs, args.max_cpu_hours * 3600, unit="s", flag="--max-cpu-hours")
+    scheduler = None if args.scheduler is None else check_scheduler_address(args.scheduler)
     if args.seed < 0:
         raise ExperimentError(f"--seed must be >= 0; got {args.seed}")
     if args.resume and args.overwrite:
@@ -478,10 +596,27 @@ def _main(args) -> int:
     if args.resume and not ((out / "episodes.jsonl").exists() or (out / JOURNAL).exists()):
         raise ExperimentError(f"--resume: {out} holds no episodes.jsonl (nor {JOURNAL}); start the study without --resume")
     expected = 16e6 + 8e3 * args.episodes  # the recording (~6 MB), the figure, ~3 KB per episode line; room to spare
-    with runio.RunFolder(out, overwrite=args.overwrite or args.resume, expected_bytes=expected) as folder:
-        summary = run_study(out, folder.dir, args.episodes, seed=args.seed, workers=workers, scheduler=args.scheduler,
-                            resume=args.resume, plant=args.plant, control=args.control, progress=not args.quiet,
-                            record_worst=not args.no_recording, run_id=folder.id)
+    client = None
+    try:
+        if scheduler:
+            client = connect(scheduler)  # before --out is created or written: a failure leaves nothing
+        with runio.RunFolder(out, overwrite=args.overwrite or args.resume, expected_bytes=expected) as folder:
+            summary = run_study(out, folder.dir, args.episodes, seed=args.seed, workers=workers, scheduler=scheduler,
+                                resume=args.resume, plant=args.plant, control=args.control, progress=not args.quiet,
+                                record_worst=not args.no_recording, run_id=folder.id, client=client)
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: say what is kept (the journal is not a previous result)
+        kept = _journal_episodes(out)
+        prev = [n for n in runio.visible_entries(out) if n != JOURNAL] if out.is_dir() else []
+        msg = "nothing written" + (f"; the previous results in {out} are untouched" if prev else "")
+        if kept:
+            msg += (f"; the {kept} finished episode{'s are' if kept != 1 else ' is'} kept in {out / JOURNAL}: "
+                    "run the same command with --resume to continue")
+        terminated = isinstance(exc, Terminated)
+        print(f"{'terminated' if terminated else 'interrupted'}; {msg}", file=sys.stderr)
+        return 128 + (signal.SIGTERM if terminated else signal.SIGINT)
+    finally:
+        if client is not None:
+            client.close()
     (out / JOURNAL).unlink(missing_ok=True)  # the set is complete: its episodes.jsonl holds every line
     print(summary_markdown(summary))
     s = summary["study"]

@@ -120,3 +120,109 @@ def test_bad_arguments_are_refused(tmp_path, capsys, monkeypatch):
     assert "holds no episodes.jsonl" in capsys.readouterr().err
     assert rb.main(["--out", str(tmp_path / "c"), "--scheduler", "tcp://127.0.0.1:9", "--episodes", "1"]) == 2
     assert "cannot connect" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- the command line's refusals (QA pass)
+import os  # noqa: E402
+import signal  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+CMD = [sys.executable, "-m", "experiments.robustness"]
+CORES = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+
+
+def _cli(*args, timeout=120):
+    return subprocess.run(CMD + [str(a) for a in args], cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=timeout)
+
+
+def _refusal(p) -> str:
+    assert p.returncode == 2, (p.returncode, p.stderr)
+    assert "Traceback" not in p.stderr, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1, p.stderr
+    return lines[0]
+
+
+@pytest.mark.parametrize("argv, message", [
+    # 1. a traceback (ValueError: missing port number), exit 1
+    (["--scheduler", "nonsense"], "error: --scheduler 'nonsense' is not a scheduler address (missing port number"),
+    (["--scheduler", "inproc://x"], "error: --scheduler 'inproc://x' is not a scheduler address (scheme 'inproc'"),
+    (["--scheduler", "tcp://127.0.0.1:0"], "error: --scheduler 'tcp://127.0.0.1:0' is not a scheduler address"),
+    # 4. a LocalCluster of 100000 processes was started
+    (["--workers", "100000"], f"error: --workers 100000 is more than 4 per core ({4 * CORES} on this machine's {CORES} cores)"),
+    # 5. about 4 CPU-days were accepted
+    (["--episodes", "100000"], "error: this run would need 3.5e+05 s (4.1 days) of CPU time (an estimate: 3.5 CPU-s per "
+     "episode x 100001); the limit is 7.2e+03 s (2.0 h) (raise it with --max-cpu-hours if you mean it)"),
+    (["--episodes", "20", "--max-cpu-hours", "0.01"], "error: this run would need 73.5 s of CPU time"),
+    (["--max-cpu-hours", "nan"], "error: --max-cpu-hours must be a positive number; got nan"),
+])
+def test_refusals_are_one_line_before_any_work(tmp_path, argv, message):
+    out = tmp_path / "o"
+    if "--episodes" not in argv:
+        argv = argv + ["--episodes", "1"]
+    err = _refusal(_cli("--out", out, *argv, "--quiet"))
+    assert err.startswith(message), err
+    assert not out.exists()
+
+
+def test_empty_out_is_named_as_such(tmp_path):
+    # 6. was "--out . is /work/..., the current folder"
+    assert _refusal(_cli("--out", "", "--episodes", "1")) == "error: --out is empty; expected a folder path such as out/run1"
+
+
+def test_unreachable_scheduler_is_refused_within_seconds_and_leaves_nothing(tmp_path):
+    # 2. a 10 s timeout, then an empty episodes.partial.jsonl that made the next plain run refuse the folder
+    out = tmp_path / "o"
+    t0 = time.perf_counter()
+    err = _refusal(_cli("--out", out, "--scheduler", "tcp://127.0.0.1:1", "--episodes", "1", "--quiet"))
+    assert err.startswith(f"error: --scheduler tcp://127.0.0.1:1: cannot connect within {rb.CONNECT_TIMEOUT_S:g} s"), err
+    assert rb.CONNECT_TIMEOUT_S <= 5 and time.perf_counter() - t0 < rb.CONNECT_TIMEOUT_S + 30  # + the interpreter's start
+    assert not out.exists()
+
+
+def test_a_local_cluster_never_has_more_workers_than_episodes_and_a_failed_start_leaves_nothing(tmp_path, monkeypatch, capsys):
+    asked = []
+
+    def no_cluster(n):
+        asked.append(n)
+        raise rb.ExperimentError("no cluster in this test")
+
+    monkeypatch.setattr(rb, "_local_cluster", no_cluster)
+    out = tmp_path / "o"
+    assert rb.main(["--out", str(out), "--episodes", "1", "--workers", "2", "--quiet"]) == 2
+    assert asked == [1]
+    assert capsys.readouterr().err.strip() == "error: no cluster in this test"
+    assert not out.exists()  # the empty journal is removed, so the folder the run made goes too
+
+
+def test_ctrl_c_keeps_the_journal_says_so_and_closes_the_cluster_quietly(tmp_path):
+    # 3. "the previous results in ... are untouched" when there were none, and leaked-semaphore warnings
+    out = tmp_path / "o"
+    proc = subprocess.Popen(CMD + ["--out", str(out), "--episodes", "4", "--workers", "2", "--quiet", "--no-recording"],
+                            cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        deadline = time.time() + 240
+        journal = out / rb.JOURNAL
+        while not (journal.exists() and journal.read_text().count("\n") >= 1):  # an episode finished
+            assert time.time() < deadline and proc.poll() is None, proc.communicate()
+            time.sleep(0.1)
+        os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C does: the whole process group
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+    assert proc.returncode == 130, stderr
+    kept = len(journal.read_text().splitlines())
+    assert kept >= 1
+    s = "s are" if kept != 1 else " is"
+    assert stderr.strip().splitlines() == [
+        f"interrupted; nothing written; the {kept} finished episode{s} kept in {journal}: "
+        "run the same command with --resume to continue"], stderr
+    assert sorted(os.listdir(out)) == [rb.JOURNAL]
