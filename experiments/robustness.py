@@ -93,6 +93,8 @@ MAX_WORKERS_PER_CORE = 4
 #: CPU seconds per episode, an estimate: 226 CPU-s for the README's 64-episode study (3.5 s each;
 #: median 3.3 over 192 more), two teachings and three 1 kHz drawings; the worst-episode recording is one more
 CPU_S_PER_EPISODE = 3.5
+#: on Ctrl-C, how long to wait for the LocalCluster's running episodes to end before closing it (s)
+WAIT_IDLE_S = 30
 #: default of --max-cpu-hours
 MAX_CPU_HOURS = 2.0
 SCALE_SMALLER = (0.5, 0.85)
@@ -431,6 +433,19 @@ def _local_cluster(workers: int):
     return client, cluster
 
 
+def _busy_threads(dask_worker) -> int:
+    return len(dask_worker.active_threads)
+
+
+def _wait_idle(client, timeout_s: float = WAIT_IDLE_S) -> None:
+    """Wait (at most ``timeout_s``) until no worker runs an episode any more. A worker process that the
+    nanny stops mid-episode is killed after 4 s and leaks its semaphores ("resource_tracker: There
+    appear to be N leaked semaphore objects"); a cancelled episode still runs to its end in its thread."""
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end and any(client.run(_busy_threads).values()):
+        time.sleep(0.1)
+
+
 def run_study(out: Path, stage: Path, episodes: int, seed: int = 0, workers: int = 2, scheduler: str | None = None,
               resume: bool = False, plant: str = "realistic", control: str | None = None,
               progress: bool = True, record_worst: bool = True, run_id: str | None = None, client=None) -> dict:
@@ -456,7 +471,7 @@ def run_study(out: Path, stage: Path, episodes: int, seed: int = 0, workers: int
     todo = [i for i in range(episodes) if i not in done]
     # the journal starts with the kept episodes, then takes each new one as it finishes
     runio.write_text(journal, "".join(_line(done[i]) for i in sorted(done)))
-    own_client = cluster = None
+    own_client = cluster = futures = None
     bar = tqdm(total=len(todo), desc="robustness", unit="episode", disable=not progress)
     n_workers = 0
     try:
@@ -480,6 +495,11 @@ def run_study(out: Path, stage: Path, episodes: int, seed: int = 0, workers: int
                     bar.update()
                     bar.set_postfix(failed=n_failed)
     except BaseException:
+        if futures is not None:  # an existing scheduler's workers, too, stop taking this study's episodes
+            with contextlib.suppress(Exception):
+                client.cancel(futures)
+                if cluster is not None:
+                    _wait_idle(client)
         with contextlib.suppress(OSError):
             if journal.exists() and not journal.read_text(encoding="utf-8").strip():
                 journal.unlink()  # no episode to keep: leave the folder as it was

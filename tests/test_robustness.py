@@ -212,8 +212,10 @@ def test_ctrl_c_keeps_the_journal_says_so_and_closes_the_cluster_quietly(tmp_pat
         while not (journal.exists() and journal.read_text().count("\n") >= 1):  # an episode finished
             assert time.time() < deadline and proc.poll() is None, proc.communicate()
             time.sleep(0.1)
+        t0 = time.perf_counter()
         os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C does: the whole process group
-        _, stderr = proc.communicate(timeout=60)
+        _, stderr = proc.communicate(timeout=90)
+        waited = time.perf_counter() - t0
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
@@ -226,3 +228,4 @@ def test_ctrl_c_keeps_the_journal_says_so_and_closes_the_cluster_quietly(tmp_pat
         f"interrupted; nothing written; the {kept} finished episode{s} kept in {journal}: "
         "run the same command with --resume to continue"], stderr
     assert sorted(os.listdir(out)) == [rb.JOURNAL]
+    assert waited < rb.WAIT_IDLE_S + 30  # the running episodes end (~5 s measured at load 4.5), then the cluster closes
