@@ -502,7 +502,6 @@ class CartesianDMPPlus:
         return model
 
 
-
 @dataclass(frozen=True)
 class CartesianSelection:
     """Result of :func:`select_n_kernels_cartesian`."""
