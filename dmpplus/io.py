@@ -38,6 +38,16 @@ def register_format(fmt: str, loader) -> None:
     _FORMAT_LOADERS[fmt] = loader
 
 
+#: The discrete model classes (``DMP``, ``DMPPlus``), registered by :mod:`dmpplus.model`, which
+#: imports this module (so the arrow runs one way: model -> io): ``kind -> class``.
+_MODEL_CLASSES: dict[str, Any] = {}
+
+
+def register_model_class(cls) -> None:
+    """Let :func:`load_model` build ``cls`` (a discrete model class) from files of kind ``cls.kind``."""
+    _MODEL_CLASSES[cls.kind] = cls
+
+
 def register_kind(kind: str, loader) -> None:
     """Let :func:`load_model` read files of ``kind`` with ``loader(data, source, expected)``."""
     _KIND_LOADERS[kind] = loader
@@ -133,9 +143,7 @@ def _array(raw, key: str, bad, integer: bool = False) -> np.ndarray:
 
 
 def model_from_dict(data: Any, source: str, expected=None):
-    from .model import DMP, DMPPlus
-
-    kinds = {"DMP": DMP, "DMPPlus": DMPPlus}
+    kinds = _MODEL_CLASSES
     if isinstance(data, dict) and isinstance(data.get("format"), str) and data["format"] in _FORMAT_LOADERS:
         return _FORMAT_LOADERS[data["format"]](data, source, expected)
     if not isinstance(data, dict) or data.get("format") != FORMAT:

@@ -16,6 +16,7 @@ from .dynamics import euler_step, euler_step_limit, forcing_targets, hermite, in
 from .dynamics import NODE_SNAP, node_tolerance
 from .dynamics import max_step as accepted_step
 from .errors import DMPError
+from .io import load_model, register_model_class, save_model
 from .generalization import SCALINGS, learned_velocity_drive, playback, subtract_final_velocity
 from .kernels import chunk_rows, gaussian_basis, place_kernels, truncated_basis, truncation_radius
 from .regression import global_least_squares, lwr_with_bias, lwr_without_bias
@@ -547,16 +548,12 @@ class _MovementPrimitive:
     @v.keyword_checked
     def save(self, path) -> None:
         """Write the model to ``path`` as versioned JSON (atomic; a round trip is bit-identical)."""
-        from .io import save_model
-
         save_model(self, path)
 
     @classmethod
     @v.keyword_checked
     def load(cls, path):
         """Read a model written by :meth:`save`; refuses files of another kind."""
-        from .io import load_model
-
         return load_model(path, expected=cls)
 
 
@@ -833,3 +830,7 @@ class DMPPlus(_MovementPrimitive):
         theta = global_least_squares(x.shape[0], f, lambda a, b: design(x[a:b]), self.ridge)
         n = centers.shape[0]
         return theta[:n], theta[n:]
+
+
+register_model_class(DMP)
+register_model_class(DMPPlus)
