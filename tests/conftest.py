@@ -1,9 +1,17 @@
+import os
 import signal
 import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
+
+# CI runs the same examples every time (a property failure is then a regression, not a lottery);
+# `HYPOTHESIS_PROFILE=explore pytest` searches new examples.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+settings.register_profile("explore", print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"

@@ -147,7 +147,10 @@ def test_stepper_follows_the_rollout_or_refuses(demo, spec, dts, data):
         expected = m.rollout(times, duration=tau)[1:]
     except DMPError:
         return
-    assert np.abs(path.reshape(expected.shape) - expected).max() <= STEPPER_RTOL * _scale(m, y)
+    # relative to what is compared: after the movement an ill-conditioned classic fit (58 kernels on
+    # 68 noisy samples, alpha_z = 1) can travel to 1e11, where rounding alone is 1e-5 absolute
+    scale = max(_scale(m, y), float(np.abs(expected).max()))
+    assert np.abs(path.reshape(expected.shape) - expected).max() <= STEPPER_RTOL * scale
 
 
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
