@@ -267,29 +267,16 @@ def closed_loop_rollout(model, coupling, t=None, *, start=None, goal=None, durat
     Without terms this equals :meth:`~dmpplus.DMPPlus.rollout` with the same arguments (to
     rounding). Arguments as ``rollout``. Returns ``(P, D)`` (``(P,)`` for a 1-D model).
     """
-    from .dynamics import euler_step, node_tolerance, sample_nodes
-    from .generalization import playback
+    from .dynamics import euler_step, sample_nodes
 
     s = model._require_fitted("closed_loop_rollout")
     d = s["weights"].shape[1]
     terms = _as_terms(coupling, d)
-    if t is None:
-        t = model.training_times
-        if duration is None:
-            duration = s["duration"]
-    t = v.time_vector(t, min_samples=1 if duration is not None else 2)
-    tau = float(t[-1] - t[0]) if duration is None else v.positive_float(duration, "duration")
-    y0, g, z0 = model._endpoints(s, start, goal, start_velocity, tau)
-    play, z0 = playback(model, s, y0, g, z0, start_velocity is not None, goal_velocity, tau)
-    n_sub = model._substeps(s, tau, max_step)
+    # the same times, node count, snapping and endpoints as the uncoupled rollout
+    t, tau, q, tol, n_nodes, n_sub, y0, g, z0, play = model._playback_plan(
+        s, t, duration, start, goal, start_velocity, goal_velocity, max_step)
     a = model._node_step(s, n_sub)
     h = a * tau
-    q = (t - t[0]) / h
-    q_last = float(q[-1])
-    # the same rule as the uncoupled rollout (dmpplus.dynamics.node_tolerance): the last time is a node
-    # only within rounding, so no sample is moved by more than 1e-9 of its time
-    on_node = abs(q_last - round(q_last)) <= node_tolerance(q_last, abs(float(t[-1])) + abs(float(t[0])), h)
-    n_nodes = max((int(round(q_last)) + 1) if on_node else (int(np.floor(q_last)) + 3), 3)
     model._check_step(model._node_step(s), s["n_samples"], "rollout")
     f = model._node_drive(s, n_nodes - 1, n_sub)
     if play is not None:
@@ -306,7 +293,7 @@ def closed_loop_rollout(model, coupling, t=None, *, start=None, goal=None, durat
         nodes[k + 1] = y
     if not np.all(np.isfinite(nodes)):
         raise DMPError("the coupled rollout diverged (non-finite state); lower the coupling gains or the max_step")
-    out = sample_nodes(nodes, q)
+    out = sample_nodes(nodes, q, tol)
     return out[:, 0] if s["one_dim"] else out
 
 

@@ -6,12 +6,12 @@ Arrays of samples are ``(P, D)``: P samples, D dimensions, one shared phase. A 1
 
 from __future__ import annotations
 
-import copy
 from typing import Any, ClassVar
 
 import numpy as np
 
 from . import _validation as v
+from ._common import ModelCommon
 from .dynamics import euler_step, euler_step_limit, forcing_targets, hermite, integrate, phase, sample_nodes
 from .dynamics import NODE_SNAP, node_tolerance
 from .dynamics import max_step as accepted_step
@@ -24,7 +24,7 @@ from .regression import global_least_squares, lwr_with_bias, lwr_without_bias
 FIT_MODES = ("lwr", "global")
 
 
-class _MovementPrimitive:
+class _MovementPrimitive(ModelCommon):
     """Shared machinery: gains, phase, targets, Euler reproduction, validation, persistence."""
 
     #: Name stored in saved files; also used to refuse loading a file of another kind.
@@ -153,11 +153,6 @@ class _MovementPrimitive:
         """Duration of the demonstration in seconds; ``tau`` of eqs. (1)-(2)."""
         return float(self._require_fitted("duration")["duration"])
 
-    @property
-    def training_times(self) -> np.ndarray:
-        s = self._require_fitted("training_times")
-        return s["t0"] + np.arange(s["n_samples"]) * s["dt"]
-
     def _hyper(self) -> dict[str, Any]:
         return {
             "n_kernels": self._n_kernels_config,
@@ -171,18 +166,6 @@ class _MovementPrimitive:
             **({"scaling": self.scaling} if self.scaling != "none" else {}),
             **({"final_velocity": True} if self.final_velocity else {}),
         }
-
-    def get_params(self) -> dict[str, Any]:
-        """Meta-parameters (what you choose), as keyword arguments of the constructor."""
-        return self._hyper()
-
-    def __repr__(self) -> str:
-        args = ", ".join(f"{k}={val!r}" for k, val in self._hyper().items())
-        return f"{type(self).__name__}({args})" + ("" if self.is_fitted else " [not fitted]")
-
-    def copy(self):
-        """A deep copy (learned parameters included)."""
-        return copy.deepcopy(self)
 
     @property
     def updated_kernels(self) -> np.ndarray:
@@ -440,6 +423,36 @@ class _MovementPrimitive:
         n = int(np.ceil(h / max_step * (1.0 - 1e-12)))
         return max(1, n)
 
+    def _playback_plan(self, s, t, duration, start, goal, start_velocity, goal_velocity, max_step):
+        """What a playback integrates: the checked times ``t``, the duration ``tau``, their fractional node indices ``q`` and
+        snapping tolerance, the node count and substeps, the endpoints and the :class:`Playback`.
+        Shared by :meth:`rollout` and :func:`dmpplus.coupling.closed_loop_rollout`."""
+        if t is None:
+            t = self.training_times
+            if duration is None:
+                duration = s["duration"]
+        t = v.time_vector(t, min_samples=1 if duration is not None else 2)
+        tau = float(t[-1] - t[0]) if duration is None else v.positive_float(duration, "duration")
+        y0, g, z0 = self._endpoints(s, start, goal, start_velocity, tau)
+        play, z0 = playback(self, s, y0, g, z0, start_velocity is not None, goal_velocity, tau)
+        n_sub = self._substeps(s, tau, max_step)
+        h = self._node_step(s, n_sub) * tau  # node spacing in playback seconds
+        q = (t - t[0]) / h
+        q_last = float(q[-1])
+        t_first, t_last = float(t[0]), float(t[-1])
+        tol = node_tolerance(q_last, max(abs(t_first), abs(t_last)) + abs(t_first), h)  # one bound for all
+        on_node = abs(q_last - round(q_last)) <= tol
+        n_nodes = (int(round(q_last)) + 1) if on_node else (int(np.floor(q_last)) + 3)
+        n_nodes = max(n_nodes, 3)
+        n_bytes = n_nodes * s["weights"].shape[1] * 8 * 4
+        if n_bytes > v.MEMORY_BUDGET:
+            v.check_budget(
+                n_bytes,
+                f"rollout over {t_last - t_first:.6g} s with a model step of {h:.4g} s ({n_nodes} Euler nodes)",
+                "a shorter time span, a longer duration or a larger max_step",
+            )
+        return t, tau, q, tol, n_nodes, n_sub, y0, g, z0, play
+
     @v.keyword_checked
     def rollout(
         self, t=None, *, start=None, goal=None, duration=None, start_velocity=None, max_step=None,
@@ -485,30 +498,8 @@ class _MovementPrimitive:
                 and max_step is None and goal_velocity is None):
             y = self._training_reproduction().copy()
             return y[:, 0] if s["one_dim"] else y
-        if t is None:
-            t = self.training_times
-            if duration is None:
-                duration = s["duration"]
-        t = v.time_vector(t, min_samples=1 if duration is not None else 2)
-        tau = float(t[-1] - t[0]) if duration is None else v.positive_float(duration, "duration")
-        y0, g, z0 = self._endpoints(s, start, goal, start_velocity, tau)
-        play, z0 = playback(self, s, y0, g, z0, start_velocity is not None, goal_velocity, tau)
-        n_sub = self._substeps(s, tau, max_step)
-        h = self._node_step(s, n_sub) * tau  # node spacing in playback seconds
-        q = (t - t[0]) / h
-        q_last = float(q[-1])
-        t_first, t_last = float(t[0]), float(t[-1])
-        tol = node_tolerance(q_last, max(abs(t_first), abs(t_last)) + abs(t_first), h)  # one bound for all
-        on_node = abs(q_last - round(q_last)) <= tol
-        n_nodes = (int(round(q_last)) + 1) if on_node else (int(np.floor(q_last)) + 3)
-        n_nodes = max(n_nodes, 3)
-        n_bytes = n_nodes * s["weights"].shape[1] * 8 * 4
-        if n_bytes > v.MEMORY_BUDGET:
-            v.check_budget(
-                n_bytes,
-                f"rollout over {t_last - t_first:.6g} s with a model step of {h:.4g} s ({n_nodes} Euler nodes)",
-                "a shorter time span, a longer duration or a larger max_step",
-            )
+        t, _, q, tol, n_nodes, n_sub, y0, g, z0, play = self._playback_plan(
+            s, t, duration, start, goal, start_velocity, goal_velocity, max_step)
         self._check_step(self._node_step(s), s["n_samples"], "rollout")
         nodes = self._nodes(s, n_nodes, y0, z0, g, n_sub, play)
         y = sample_nodes(nodes, q, tol)

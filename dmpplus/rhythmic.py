@@ -30,7 +30,6 @@ Arrays of samples are ``(P, D)``: P samples, D dimensions; a 1-D ``(P,)`` array 
 
 from __future__ import annotations
 
-import copy
 import json
 import numbers
 from pathlib import Path
@@ -39,6 +38,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from . import _validation as v
+from ._common import ModelCommon
 from .dynamics import euler_step, euler_step_limit, forcing_targets, integrate, max_step, sample_nodes
 from .errors import DMPError
 from .io import FORMAT, VERSION, atomic_write_text, load_model, register_kind
@@ -189,7 +189,7 @@ def smooth_profile(t: np.ndarray, x: np.ndarray, time_constant_s: float) -> np.n
     return out.reshape(x.shape)
 
 
-class _RhythmicPrimitive:
+class _RhythmicPrimitive(ModelCommon):
     """Shared machinery: phase, periodic targets, Euler reproduction with modulation, persistence."""
 
     kind: ClassVar[str] = ""
@@ -271,11 +271,6 @@ class _RhythmicPrimitive:
     def start(self) -> np.ndarray:
         return self._require_fitted("start")["start"].copy()
 
-    @property
-    def training_times(self) -> np.ndarray:
-        s = self._require_fitted("training_times")
-        return s["t0"] + np.arange(s["n_samples"]) * s["dt"]
-
     def _hyper(self) -> dict[str, Any]:
         return {
             "n_kernels": self._n_kernels_config,
@@ -285,18 +280,6 @@ class _RhythmicPrimitive:
             "alpha_z": self.alpha_z,
             "beta_z": self.beta_z,
         }
-
-    def get_params(self) -> dict[str, Any]:
-        """Meta-parameters (what you choose), as keyword arguments of the constructor."""
-        return self._hyper()
-
-    def __repr__(self) -> str:
-        args = ", ".join(f"{k}={val!r}" for k, val in self._hyper().items())
-        return f"{type(self).__name__}({args})" + ("" if self.is_fitted else " [not fitted]")
-
-    def copy(self):
-        """A deep copy (learned parameters included)."""
-        return copy.deepcopy(self)
 
     # ------------------------------------------------------------------ kernels (overridden)
     def _basis(self, u: np.ndarray) -> np.ndarray:

@@ -6,20 +6,35 @@ The output policy (lock, staging, the swap of the whole set, exit codes) is :mod
 
 from __future__ import annotations
 
-import json
 import os
-import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from runio import FILE_MODE
-from runio.write import with_filename
+# one writer for every output file (temp file, fsync, one mode, os.replace): runio's
+from runio.write import atomic_write, write_json, write_npz, write_text  # noqa: F401  (re-exported)
 
 
 class ExperimentError(RuntimeError):
     """An experiment could not run; the message says which phase failed and why."""
+
+
+class Phase:
+    """``with Phase(name, res):`` times a phase into ``res.phase_time_s[name]`` and turns a failure of
+    the work into an :class:`ExperimentError` naming the phase. The machine's failures (``OSError``,
+    ``MemoryError``) pass through unchanged: :func:`runio.cli_main` names the file and exits 1."""
+
+    def __init__(self, name: str, res: Any):
+        self.name, self.res = name, res
+
+    def __enter__(self):
+        self.t0 = time.perf_counter()
+        return self
+
+    def __exit__(self, typ, exc, tb):
+        self.res.phase_time_s[self.name] = time.perf_counter() - self.t0
+        if isinstance(exc, Exception) and not isinstance(exc, (ExperimentError, OSError, MemoryError)):
+            raise ExperimentError(f"phase '{self.name}' failed: {type(exc).__name__}: {exc}") from exc
 
 
 def check_file_target(path, flag: str) -> Path:
@@ -37,61 +52,12 @@ def check_file_target(path, flag: str) -> Path:
     return p
 
 
-def atomic_write(path, write) -> None:
-    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it into place."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.chmod(tmp, FILE_MODE)  # mkstemp makes files owner-only; every output gets runio's one mode
-        os.replace(tmp, path)
-    except BaseException as exc:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        if isinstance(exc, OSError):
-            raise with_filename(exc, path, tmp) from None
-        raise
-
-
-def _jsonable(obj: Any):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, Path):
-        return str(obj)
-    return obj
-
-
-def write_json(path, data: Any) -> None:
-    """Write ``data`` as indented JSON, atomically (temp file + rename)."""
-    text = json.dumps(_jsonable(data), indent=2, allow_nan=False)
-    atomic_write(path, lambda tmp: Path(tmp).write_text(text + "\n", encoding="utf-8"))
-
-
-def write_text(path, text: str) -> None:
-    atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
-
-
-def write_npz(path, **arrays) -> None:
-    def w(tmp):
-        with open(tmp, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
-
-    atomic_write(path, w)
-
-
 def save_figure(fig, path, dpi: int = 120) -> None:
     """Save a matplotlib figure atomically and close it."""
     import matplotlib.pyplot as plt
 
     path = Path(path)
-    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".") or "png", bbox_inches="tight"))
+    atomic_write(path, lambda f: fig.savefig(f, dpi=dpi, format=path.suffix.lstrip(".") or "png", bbox_inches="tight"))
     plt.close(fig)
 
 

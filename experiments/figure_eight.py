@@ -39,7 +39,7 @@ from dmpplus.trajectories import minimum_jerk_profile
 
 import runio
 
-from ._common import ExperimentError, check_file_target, markdown_table, save_figure, write_json, write_npz
+from ._common import ExperimentError, Phase, check_file_target, markdown_table, save_figure, write_json, write_npz
 
 METHODS = ("dmpplus_update", "dmpplus_batch", "dmp_batch")
 LABELS = {"dmpplus_update": "DMP+ update (Alg. 1)", "dmpplus_batch": "DMP+ batch", "dmp_batch": "DMP batch"}
@@ -252,23 +252,6 @@ class Results:
     phase_time_s: dict = field(default_factory=dict)
 
 
-class _Phase:
-    """Times a phase and turns any failure into an ExperimentError naming the phase."""
-
-    def __init__(self, name: str, res: Results):
-        self.name, self.res = name, res
-
-    def __enter__(self):
-        self.t0 = time.perf_counter()
-        return self
-
-    def __exit__(self, typ, exc, tb):
-        self.res.phase_time_s[self.name] = time.perf_counter() - self.t0
-        if isinstance(exc, Exception) and not isinstance(exc, ExperimentError):
-            raise ExperimentError(f"phase '{self.name}' failed: {type(exc).__name__}: {exc}") from exc
-        return False
-
-
 def sample_plant(name: str, rng: np.random.Generator):
     """A ``sim.plant.Plant``: the preset ``name``, with a plausible variation drawn from ``rng``.
 
@@ -317,7 +300,7 @@ def pipeline(robot, cfg: Config, progress: bool = False, bar=None) -> Results:
         bar = tqdm(total=3 + len(METHODS), desc="figure eight", unit="step", disable=not progress, leave=False)
     res.bar = bar
     hand = hand_model(cfg)
-    with _Phase("learning", res):
+    with Phase("learning", res):
         bar.set_postfix_str("teaching the eight")
         _, hand_path = intended_demonstration(cfg)
         res.learning = teach(robot, hand_path, cfg.rate_hz, seed=cfg.seed, hand=hand)
@@ -327,7 +310,7 @@ def pipeline(robot, cfg: Config, progress: bool = False, bar=None) -> Results:
         sel = select_n_kernels(res.demo_t, res.demo, cfg.phi_m2, n_max=cfg.n_max)
         res.n_kernels, res.mse_by_n, res.original_model = sel.n_kernels, sel.mse_by_n, sel.model
         bar.update()
-    with _Phase("adaptation", res):
+    with Phase("adaptation", res):
         bar.set_postfix_str(f"teaching the {cfg.lobe} lobe at {cfg.lobe_scale:.0%}")
         t_own, hand_partial = intended_partial(cfg)
         hand_partial = partial_on_ink(t_own, hand_partial, res.demo)
@@ -350,7 +333,7 @@ def pipeline(robot, cfg: Config, progress: bool = False, bar=None) -> Results:
         res.rollouts = {k: m.rollout() for k, m in res.models.items()}
         bar.update()
     for name in METHODS:
-        with _Phase(f"production ({name})", res):
+        with Phase(f"production ({name})", res):
             bar.set_postfix_str(f"drawing {name}")
             res.drawings[name] = robot.draw(res.rollouts[name], rate_hz=cfg.rate_hz)
             bar.update()
@@ -365,7 +348,7 @@ def run(cfg: Config, progress: bool = True) -> Results:
     bar = tqdm(total=5 + len(METHODS), desc="figure eight", unit="step", disable=not progress, leave=False)
     res = Results(cfg)
     res.bar = bar
-    with _Phase("robot", res):
+    with Phase("robot", res):
         bar.set_postfix_str(f"building the iiwa on the {cfg.plant} plant")
         robot = make_robot(cfg)
         bar.update()

@@ -39,7 +39,7 @@ from dmpplus.trajectories import minimum_jerk_profile
 
 import runio
 
-from ._common import ExperimentError, save_figure, write_json, write_npz
+from ._common import ExperimentError, Phase, save_figure, write_json, write_npz
 
 OUTPUTS = ("metrics.json", "paths.npz", "model.json", "model_updated.json", "rhythmic.rrd", "fig_rhythmic.png")
 TWO_PI = 2.0 * np.pi
@@ -182,25 +182,6 @@ class Results:
     phase_time_s: dict = field(default_factory=dict)
 
 
-class _Phase:
-    """Times a phase and turns a failure of the work into an ExperimentError naming the phase (OSError and
-    MemoryError pass through: :func:`runio.cli_main` names the file and exits 1)."""
-
-    def __init__(self, name: str, res: Results):
-        self.name, self.res = name, res
-
-    def __enter__(self):
-        self.t0 = time.perf_counter()
-        return self
-
-    def __exit__(self, typ, exc, tb):
-        self.res.phase_time_s[self.name] = time.perf_counter() - self.t0
-        # the machine's failures (a full disk, no memory) stay what they are: runio reports them as such (exit 1)
-        if isinstance(exc, Exception) and not isinstance(exc, (ExperimentError, OSError, MemoryError)):
-            raise ExperimentError(f"phase '{self.name}' failed: {type(exc).__name__}: {exc}") from exc
-        return False
-
-
 def _make_robot(cfg: Config):
     from sim import DrawingRobot
 
@@ -216,7 +197,7 @@ def run(cfg: Config, progress: bool = True) -> Results:
     res = Results(cfg)
     res.bar = bar = tqdm(total=5, desc="rhythmic eight", unit="step", disable=not progress, leave=False)
     dt = 1.0 / cfg.rate_hz
-    with _Phase("learning", res):
+    with Phase("learning", res):
         bar.set_postfix_str(f"teaching {cfg.teach_passes} passes")
         robot = res.robot = _make_robot(cfg)
         _, hand = intended_passes(cfg)
@@ -230,7 +211,7 @@ def run(cfg: Config, progress: bool = True) -> Results:
         m_grid = int(round(T / dt))
         res.reference = mean_period(res.fit_t, res.fit_y, T, m_grid)
         bar.update()
-    with _Phase("correction", res):
+    with Phase("correction", res):
         bar.set_postfix_str("teaching the smaller right lobe")
         _, hand_partial = intended_partial(cfg)
         res.adaptation = teach_partial(robot, hand_partial, res.fit_y, cfg.rate_hz, seed=cfg.seed + 1)
@@ -247,7 +228,7 @@ def run(cfg: Config, progress: bool = True) -> Results:
         res.corrected[inside] = np.column_stack([np.interp(ph[0] + rel[inside], ph, py[:, d]) for d in range(2)])
         res.refit = RhythmicDMPPlus(cfg.n_kernels).fit(np.arange(m_grid) * T / m_grid, res.corrected, period=T)
         bar.update()
-    with _Phase("commanded path", res):
+    with Phase("commanded path", res):
         # n_before periods from rest, then the updated model from the state reached, in one stroke
         k_switch = int(np.ceil(cfg.n_before * T / dt))
         t1 = np.arange(k_switch + 2) * dt
@@ -261,7 +242,7 @@ def run(cfg: Config, progress: bool = True) -> Results:
         res.commanded_phase = TWO_PI * res.commanded_t / T
         res.switch_index = k_switch
         bar.update()
-    with _Phase("production", res):
+    with Phase("production", res):
         bar.set_postfix_str(f"drawing {cfg.n_before} + {cfg.n_after} periods")
         res.drawing = robot.draw(res.commanded, rate_hz=cfg.rate_hz)
         bar.update()
@@ -507,7 +488,7 @@ def _main(args) -> int:
     try:
         with runio.RunFolder(args.out, overwrite=args.overwrite, expected_bytes=est["output_bytes"]) as folder:
             res = run(cfg, progress=not args.quiet)
-            with _Phase("outputs", res):
+            with Phase("outputs", res):
                 metrics = write_outputs(res, folder.dir, t0, run_id=folder.id)
     finally:
         if res is not None and getattr(res, "bar", None) is not None:
