@@ -122,11 +122,12 @@ def _drawn(cfg: Config) -> dict:
 
 def run_pipeline(seed: int, index: int, plant: str, control: str):
     """Episode ``index``'s pipeline in this process; returns ``(cfg, plant_dict, Results)``."""
-    from .figure_eight import Results, _Phase, make_robot, pipeline, plant_record
+    from ._common import Phase
+    from .figure_eight import Results, make_robot, pipeline, plant_record
 
     cfg, variation = draw_episode(seed, index, plant, control)
     res = Results(cfg)
-    with _Phase("robot", res):
+    with Phase("robot", res):
         robot = make_robot(cfg, plant=variation)
     return cfg, plant_record(robot), pipeline(robot, cfg)
 
