@@ -149,11 +149,15 @@ def _whole_demonstration_grid(x: np.ndarray, step: float, phase_end: float):
 def _goal_geometry(x, centers, widths, truncation, epsilon, phase_end, dynamics, psi_t, moments):
     """:func:`dmpplus.end_correction.goal_geometry` of this grid; for a whole demonstration's small grid, cached by its size."""
     step, alpha_z, beta_z = dynamics
+
+    def uncached():  # this grid's own geometry
+        basis = psi_t if psi_t is not None else _kernel_windows(x, centers, widths, truncation, phase_end)
+        return goal_geometry(basis, x, centers, moments, epsilon, step, alpha_z, beta_z)
+
     canonical = _whole_demonstration_grid(x, step, phase_end) if psi_t is not None and x.shape[0] <= GOAL_CACHE_SAMPLES \
         else None
     if canonical is None:
-        basis = psi_t if psi_t is not None else _kernel_windows(x, centers, widths, truncation, phase_end)
-        return goal_geometry(basis, x, centers, moments, epsilon, step, alpha_z, beta_z)
+        return uncached()
     key = (x.shape[0], centers.tobytes(), widths.tobytes(), truncation, epsilon, phase_end, alpha_z, beta_z)
     hit = _goal_cache.get(key, False)
     if hit is not False:
@@ -162,8 +166,7 @@ def _goal_geometry(x, centers, widths, truncation, epsilon, phase_end, dynamics,
     rate, step_c = canonical
     x_c = np.exp(rate * np.arange(x.shape[0]))
     if np.max(np.abs(x - x_c)) > 1e-12:  # not a whole demonstration's phase after all
-        basis = psi_t if psi_t is not None else _kernel_windows(x, centers, widths, truncation, phase_end)
-        return goal_geometry(basis, x, centers, moments, epsilon, step, alpha_z, beta_z)
+        return uncached()
     psi_c = kernel_major_basis(x_c, centers, widths, truncation, x_min=phase_end * (1.0 - 1e-9))
     moments_c = kernel_major_moments(psi_c, x_c, np.zeros((x_c.shape[0], 0)))
     geometry = goal_geometry(psi_c, x_c, centers, moments_c, epsilon, step_c, alpha_z, beta_z)
