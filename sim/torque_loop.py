@@ -2,12 +2,16 @@
 
 The ideal plant closes the loop through the true state, any other plant through the encoders
 (noise, quantisation, the filtered difference of the angles); :mod:`sim.tracking` dispatches here.
+The law runs compiled (:mod:`sim.compiled_law`, numba: no Python per step) where numba imports
+and the Pinocchio model is a chain of revolute joints, else as the Python law written here with
+Pinocchio's RNEA, which is also the reference the compiled one is tested against.
 """
 
 from __future__ import annotations
 
 import ctypes
 import itertools
+import math
 import threading
 import time
 
@@ -16,14 +20,20 @@ import numpy as np
 import pinocchio as pin
 
 from .control import interp_rows, friction_torques, pen_contact_torques, pen_force
+from .errors import SimError, UnstableSimulationError
 from .kinematics import N_JOINTS
 from .rig import Rig
 from .steplog import StepLog, check_log, log_from_sensors, rollout_chunked
 
-__all__ = ["VELOCITY_FILTER_S", "rollout_with_law", "simulate_ct_ideal", "simulate_ct_measured"]
+__all__ = ["VELOCITY_FILTER_S", "LAWS", "DEFAULT_LAW", "resolve_law", "rollout_with_law", "simulate_ct_ideal",
+           "simulate_ct_measured"]
 
 #: time constant (s) of the first-order filter on the differentiated encoder angles (computed torque)
 VELOCITY_FILTER_S = 0.001
+#: the computed-torque laws: compiled (sim.compiled_law), the Python law; "auto": compiled where it can run
+LAWS = ("auto", "compiled", "python")
+#: the law a computed-torque rollout runs unless it is given one
+DEFAULT_LAW = "auto"
 
 
 #: one closed-loop rollout at a time per process: MuJoCo's control callback is global
@@ -33,19 +43,106 @@ _LAW_LOCK = threading.Lock()
 _LAW_CALLBACK = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
 
 
-def rollout_with_law(robot: "Rig", law, failure: list, ctrl: np.ndarray, t0: float) -> tuple[np.ndarray, float]:
+def _compiled_law_module():
+    """:mod:`sim.compiled_law` (numba imported, the law compiled or loaded from its cache), or None without numba."""
+    try:
+        from . import compiled_law
+    except ModuleNotFoundError as exc:
+        if exc.name in ("numba", "llvmlite"):
+            return None
+        raise
+    return compiled_law
+
+
+def resolve_law(robot: "Rig", law: str | None = None) -> str:
+    """The law a computed-torque rollout of ``robot`` runs: ``"compiled"`` or ``"python"``.
+
+    ``law`` (default :data:`DEFAULT_LAW`): ``"auto"`` is the compiled law where numba imports and
+    ``robot``'s Pinocchio model is a 7-joint chain of revolute joints, else the Python law;
+    ``"compiled"`` raises ``SimError`` where it cannot run.
+    """
+    law = DEFAULT_LAW if law is None else law
+    if law not in LAWS:
+        raise SimError(f"law must be one of {LAWS}; got {law!r}")
+    if law == "python":
+        return law
+    compiled = _compiled_law_module()
+    if compiled is None:
+        if law == "compiled":
+            raise SimError("the compiled computed-torque law needs numba (pip install numba); law='python' runs without")
+        return "python"
+    try:
+        compiled.rnea_params(robot.kin.model)
+    except SimError:
+        if law == "compiled":
+            raise
+        return "python"
+    return "compiled"
+
+
+def _step_error(k: int, K: int) -> Exception:
+    return SimError(f"the computed-torque law was called for step {k} of a {K}-step rollout; expected one call per step")
+
+
+def _torque_error(robot: "Rig", t0: float, k: int) -> Exception:
+    return UnstableSimulationError(
+        f"simulation went unstable at step {k} (t = {t0 + k * robot.dt:.3f} s on the path clock): the computed "
+        "torque is not finite; expected finite joint torques")
+
+
+class _PythonLaw:
+    """A law written in Python, as MuJoCo's control callback through a ctypes trampoline."""
+
+    def __init__(self, law, failure: list) -> None:
+        self.callback, self.failure = _LAW_CALLBACK(law), failure
+
+    def arm(self) -> None:
+        pass
+
+    def disarm(self) -> None:
+        pass
+
+    def raise_failure(self) -> None:
+        if self.failure:
+            raise self.failure[0]
+
+
+class _CompiledLaw:
+    """The compiled law of one rollout (``sim.compiled_law.CompiledLaw``), its failures raised as the Python law's."""
+
+    def __init__(self, module, law, robot: "Rig", t0: float) -> None:
+        self.module, self.law, self.robot, self.t0 = module, law, robot, t0
+        self.callback = module.callback()
+
+    def arm(self) -> None:
+        self.law.arm()
+
+    def disarm(self) -> None:
+        self.law.disarm()
+
+    def raise_failure(self) -> None:
+        code, k = self.law.failure()
+        if code == self.module.FAILED_STEP_OUT_OF_RANGE:
+            raise _step_error(k, self.law.steps)
+        if code == self.module.FAILED_TORQUE_NOT_FINITE:
+            raise _torque_error(self.robot, self.t0, k)
+
+
+def rollout_with_law(robot: "Rig", law, ctrl: np.ndarray, t0: float) -> tuple[np.ndarray, float]:
     """Step ``robot`` from path time ``t0`` through ``len(ctrl)`` steps in ``mujoco.rollout``, closed by ``law``.
 
     ``ctrl`` (K, nu) is written into the controls before each step; then MuJoCo calls
-    ``law(model_address, data_address)`` inside the step as its control callback
-    (``mjcb_control``: after the position and velocity stages, before the actuation, so the
-    law reads the state at t_k and writes ``robot.data.ctrl``), with no Python loop around the
-    physics. A C callback cannot raise: the law returns at once for another simulation's data
-    and once ``failure`` holds an exception, and appends its own exceptions (a Ctrl-C
-    included) there; the first one is raised at the end of the chunk
-    (``robot.rollout_chunk_steps``). The rollout records the sensors (K, nsensordata); the
-    recorded steps are checked for NaN, runaway speeds and resets (``UnstableSimulationError``).
-    The live state ends at the last step's. Returns the sensors and the rollout's wall time.
+    ``law.callback(model_address, data_address)`` (a C function pointer) inside the step as its
+    control callback (``mjcb_control``: after the position and velocity stages, before the
+    actuation, so the law reads the state at t_k and writes ``robot.data.ctrl``), with no Python
+    loop around the physics. ``law.arm()`` and ``law.disarm()`` run around the rollout under the
+    lock that keeps one closed-loop rollout per process. A C callback cannot raise: the law
+    returns at once for another simulation's data and once it has failed, and keeps its failure
+    (an exception of a Python law, a Ctrl-C included), which ``law.raise_failure()`` raises at the
+    end of the chunk (``robot.rollout_chunk_steps``). The rollout records the sensors (K,
+    nsensordata); the recorded steps are checked for NaN, runaway speeds and resets
+    (``UnstableSimulationError``). The live state ends at the last step's. Returns the sensors and
+    the rollout's wall time.
     """
     m, d = robot.model, robot.data
     if len(ctrl) == 0:
@@ -55,19 +152,19 @@ def rollout_with_law(robot: "Rig", law, failure: list, ctrl: np.ndarray, t0: flo
     mujoco.mj_getState(m, d, state0, spec)
 
     def after_chunk(_: int) -> None:
-        if failure:
-            raise failure[0]
+        law.raise_failure()
 
-    c_callback = _LAW_CALLBACK(law)
     with _LAW_LOCK:
         previous = mujoco.get_mjcb_control()
-        mujoco.set_mjcb_control(c_callback)
+        law.arm()
+        mujoco.set_mjcb_control(law.callback)
         try:
             wall0 = time.perf_counter()
             state, sens = rollout_chunked(m, d, state0, ctrl, robot.rollout_chunk_steps, after_chunk)
             wall = time.perf_counter() - wall0
         finally:
             mujoco.set_mjcb_control(previous)
+            law.disarm()
     mujoco.mj_setState(m, d, state[-1], spec)
     mujoco.mj_forward(m, d)
     a = robot.sensor_adr
@@ -76,26 +173,33 @@ def rollout_with_law(robot: "Rig", law, failure: list, ctrl: np.ndarray, t0: flo
 
 
 def simulate_ct_ideal(
-    robot: "Rig", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray
+    robot: "Rig", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray, *, law: str | None = None
 ) -> StepLog:
     """Computed torque on the ideal plant: the loop closes through the true state.
 
     ``tau = RNEA(q, qdot, qddot_d + Kp (q_d - q) + Kd (qdot_d - qdot))`` each step, as MuJoCo's
-    control callback inside ``mujoco.rollout``; contacts are read from the ink sensor.
+    control callback inside ``mujoco.rollout``; contacts are read from the ink sensor. ``law``:
+    which law runs (:func:`resolve_law`).
     """
     m, d = robot.model, robot.data
     K = len(q_d)
-    kp, kd = np.full(N_JOINTS, robot.ct_omega**2), np.full(N_JOINTS, 2.0 * robot.ct_omega)
     model_p, data_p = robot.kin.model, robot.kin.data
+    if resolve_law(robot, law) == "compiled":
+        compiled = _compiled_law_module()
+        taus = np.empty((K, N_JOINTS))
+        c_law = compiled.CompiledLaw(compiled.IDEAL, d, compiled.rnea_params(model_p),
+                                     (robot.ct_omega**2, 2.0 * robot.ct_omega), (q_d, qd_d, qdd_d), tau=taus)
+        sens, wall = rollout_with_law(robot, _CompiledLaw(compiled, c_law, robot, t0), np.zeros((K, m.nu)), t0)
+        return log_from_sensors(robot, t0, sens, taus, wall)
+    kp, kd = np.full(N_JOINTS, robot.ct_omega**2), np.full(N_JOINTS, 2.0 * robot.ct_omega)
     q, v, ctrl_j = d.qpos[:N_JOINTS], d.qvel[:N_JOINTS], d.ctrl[:N_JOINTS]
     e, a_ref = np.empty(N_JOINTS), np.empty(N_JOINTS)
     rnea, add, sub, mul, copyto = pin.rnea, np.add, np.subtract, np.multiply, np.copyto
     taus: list[np.ndarray] = []
     rows = zip(q_d, qd_d, qdd_d)
-
     address, failure = d._address, []
 
-    def law(m_ptr: int, d_ptr: int) -> None:  # MuJoCo's control callback (see _rollout_with_law)
+    def py_law(m_ptr: int, d_ptr: int) -> None:  # MuJoCo's control callback (see rollout_with_law)
         if d_ptr != address or failure:
             return
         try:
@@ -103,17 +207,21 @@ def simulate_ct_ideal(
             add(qdd_d_k, mul(kp, sub(q_d_k, q, e), e), a_ref)  # qddot_d + Kp (q_d - q)
             add(a_ref, mul(kd, sub(qd_d_k, v, e), e), a_ref)  # ... + Kd (qdot_d - qdot)
             tau = rnea(model_p, data_p, q, v, a_ref)  # a new array each call: kept as the log
+            if not math.isfinite(tau.sum()):
+                raise _torque_error(robot, t0, len(taus))
             copyto(ctrl_j, tau)
             taus.append(tau)
+        except StopIteration:
+            failure.append(_step_error(len(taus), K))
         except BaseException as exc:
             failure.append(exc)
 
-    sens, wall = rollout_with_law(robot, law, failure, np.zeros((K, m.nu)), t0)
+    sens, wall = rollout_with_law(robot, _PythonLaw(py_law, failure), np.zeros((K, m.nu)), t0)
     return log_from_sensors(robot, t0, sens, np.array(taus).reshape(K, N_JOINTS), wall)
 
 
 def simulate_ct_measured(
-    robot: "Rig", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray
+    robot: "Rig", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray, *, law: str | None = None
 ) -> StepLog:
     """Computed torque on a non-ideal plant: the loop closes through the encoders.
 
@@ -125,7 +233,8 @@ def simulate_ct_measured(
     with feedback against the reference at the measurement's time (lag: the filter's), and the
     feed-forward (qddot, believed joint friction and armature, pen contact) read ahead by the
     delay the controller believes in (r = k + lead), so it lands on time through the plant's
-    actuator delay. Contacts are read from the ink sensor, as in the rollout.
+    actuator delay. Contacts are read from the ink sensor, as in the rollout. ``law``: which law
+    runs (:func:`resolve_law`).
     """
     m, d = robot.model, robot.data
     K = len(q_d)
@@ -166,9 +275,19 @@ def simulate_ct_measured(
     A[14:21, 14:21] = g * eye
     A[7:14] = -kp * A[0:7] - kd * A[14:21]
     A[21:28, 14:21] = eye
-    buf = np.zeros((2, 5 * N_JOINTS))
     c0 = d.qpos[:N_JOINTS] / quantum if quantise else d.qpos[:N_JOINTS].copy()
-    buf[0, 21:28] = np.rint(c0) if quantise else c0
+    c0 = np.rint(c0) if quantise else c0
+    ctrl = np.zeros((K, m.nu))
+    ctrl[:, robot.actuator_ids] = tau_ff
+    if resolve_law(robot, law) == "compiled":  # the same law, the filter's rows of A written out
+        compiled = _compiled_law_module()
+        c_law = compiled.CompiledLaw(compiled.MEASURED, d, compiled.rnea_params(model_p), (kp, kd),
+                                     (noise, a_ref0, noise), state=np.r_[c0, np.zeros(N_JOINTS)],
+                                     encoder=(quantum if quantise else 0.0, 1.0 - alpha, g, s))
+        sens, wall = rollout_with_law(robot, _CompiledLaw(compiled, c_law, robot, t0), ctrl, t0)
+        return log_from_sensors(robot, t0, sens, sens[:, robot.sensor_adr["jtau"]].copy(), wall)
+    buf = np.zeros((2, 5 * N_JOINTS))
+    buf[0, 21:28] = c0
     # per step parity: (c, z, A z, acc, q_m, v_f')
     views = [(buf[p, 28:35], buf[p, 14:35], buf[1 - p, 0:28], buf[1 - p, 7:14], buf[1 - p, 0:7],
               buf[1 - p, 14:21]) for p in (0, 1)]
@@ -182,12 +301,13 @@ def simulate_ct_measured(
     # position and velocity stages, before the actuation: the state it reads is the one at t_k),
     # which also records the sensors; the rollout's controls put the feed-forward tau_ff(k) in
     # ctrl first, the law adds the RNEA to it.
-    address, failure = d._address, []
+    address, failure, steps = d._address, [], itertools.count()
 
-    def law(m_ptr: int, d_ptr: int) -> None:  # MuJoCo's control callback (see _rollout_with_law)
+    def py_law(m_ptr: int, d_ptr: int) -> None:  # MuJoCo's control callback (see rollout_with_law)
         if d_ptr != address or failure:
             return
         try:
+            k = next(steps)
             noise_k, a_ref0_k, (c, z, out, acc, q_m, v_f) = next(rows)
             add(q_j, noise_k, c)  # the encoders: noisy, quantised
             if quantise:
@@ -195,11 +315,13 @@ def simulate_ct_measured(
             dot(z, out)
             add(acc, a_ref0_k, acc)
             add(ctrl_j, rnea(model_p, data_p, q_m, v_f, acc), ctrl_j)
+            if not math.isfinite(ctrl_j.sum()):
+                raise _torque_error(robot, t0, k)
+        except StopIteration:
+            failure.append(_step_error(k, K))
         except BaseException as exc:
             failure.append(exc)
 
-    ctrl = np.zeros((K, m.nu))
-    ctrl[:, robot.actuator_ids] = tau_ff
-    sens, wall = rollout_with_law(robot, law, failure, ctrl, t0)
+    sens, wall = rollout_with_law(robot, _PythonLaw(py_law, failure), ctrl, t0)
     # the torque the joints received (delayed, clamped at the limits)
     return log_from_sensors(robot, t0, sens, sens[:, robot.sensor_adr["jtau"]].copy(), wall)
