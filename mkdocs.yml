@@ -96,6 +96,7 @@ nav:
       - sim:
           - sim: reference/sim/index.md
           - bench: reference/sim/bench.md
+          - compiled_law: reference/sim/compiled_law.md
           - control: reference/sim/control.md
           - controller_model: reference/sim/controller_model.md
           - draw: reference/sim/draw.md

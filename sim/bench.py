@@ -3,7 +3,8 @@
     python -m sim.bench [--out DIR [--overwrite]] [--repeat 3] [--speed]
 
 ``--speed``: only the CPU cost of drawing the eight on the realistic plant (servo and computed
-torque) side by side with the bare ``mj_step`` cost of the same scene, in one process.
+torque, its law compiled and in Python) side by side with the bare ``mj_step`` cost of the same
+scene, in one process.
 
 Prints the results as JSON; with ``--out`` also writes ``DIR/bench.json`` and ``DIR/run.json`` as
 one set (:mod:`runio`: the folder is checked and locked before the benchmark starts).
@@ -103,6 +104,7 @@ def run_speed(repeat: int = 5) -> dict:
     """
     import mujoco
 
+    from . import torque_loop
     from .rig import _IK_CACHE
     from .robot import DrawingRobot
 
@@ -112,10 +114,17 @@ def run_speed(repeat: int = 5) -> dict:
     path = figure_eight(0.20, 0.10, 10.0, 50.0)
     servo = DrawingRobot(control="servo", plant="realistic")
     ct = DrawingRobot(control="computed_torque", plant="realistic")
+    wall0 = time.perf_counter()
+    default_law = torque_loop.DEFAULT_LAW
+    law = torque_loop.resolve_law(ct)  # the compiled law imported (compiled, or loaded from its cache) here
+    law_load_s = time.perf_counter() - wall0
     new_path()
     cpu0 = time.process_time()
     first = servo.draw(path, 50.0)  # a fresh robot: its first drawing also calibrates the pen force
     first_cpu = time.process_time() - cpu0
+    cpu0 = time.process_time()
+    ct.draw(path, 50.0)  # its first drawing too, out of the repeats: the pen force calibrated, the law warm
+    first_ct_cpu = time.process_time() - cpu0
     sim_s = len(first.sim_t) * servo.dt
     ctrl = first.sim_q_cmd  # any sequence of set points of the drawing's length
     m, d = servo.model, servo.data
@@ -143,6 +152,14 @@ def run_speed(repeat: int = 5) -> dict:
         c = time.process_time()
         ct.draw(path, 50.0)
         times["draw_computed_torque"].append(time.process_time() - c)
+        if law == "compiled":  # the Python law, the reference and fallback, on the same drawing
+            torque_loop.DEFAULT_LAW = "python"
+            try:
+                c = time.process_time()
+                ct.draw(path, 50.0)
+                times.setdefault("draw_computed_torque_python_law", []).append(time.process_time() - c)
+            finally:
+                torque_loop.DEFAULT_LAW = default_law
         for name, robot in (("draw_servo_new_path", servo), ("draw_computed_torque_new_path", ct)):
             new_path()
             c = time.process_time()
@@ -150,7 +167,13 @@ def run_speed(repeat: int = 5) -> dict:
             times[name].append(time.process_time() - c)
     out: dict = {"workload": "20 x 10 cm eight in 10 s on the realistic plant", "simulated_s": sim_s,
                  "steps": int(len(ctrl)), "repeat": repeat, "first_draw_fresh_robot_cpu_s": first_cpu,
-                 "first_draw_fresh_robot_realtime_per_cpu_s": sim_s / first_cpu}
+                 "first_draw_fresh_robot_realtime_per_cpu_s": sim_s / first_cpu, "first_draw_fresh_ct_robot_cpu_s": first_ct_cpu,
+                 "computed_torque_law": law,
+                 "computed_torque_law_load_s": law_load_s}
+    if law == "compiled":
+        from . import compiled_law
+
+        out["computed_torque_law_from_cache"] = compiled_law.LOADED_FROM_CACHE
     for name, ts in times.items():
         out[name] = {"cpu_s": ts, "realtime_per_cpu_s": [sim_s / max(ts), sim_s / min(ts)]}
     bare = min(times["bare_mj_step"])
@@ -178,7 +201,10 @@ def speed_line(s: dict) -> str:
             f"({s['bare_us_per_step']:.1f} us/step; machine calibration: a one-sphere model "
             f"{s['calibration_sphere_us_per_step']:.1f} us/step), servo drawing {rt('draw_servo')} "
             f"({cost('draw_servo')} the bare cost), computed torque "
-            f"{rt('draw_computed_torque')} ({cost('draw_computed_torque')}); a new path "
+            f"{rt('draw_computed_torque')} ({cost('draw_computed_torque')}; {s['computed_torque_law']} law"
+            + (f", the Python law {rt('draw_computed_torque_python_law')} ({cost('draw_computed_torque_python_law')})"
+               if "draw_computed_torque_python_law" in s else "")
+            + f", loaded in {s['computed_torque_law_load_s']:.2f} s); a new path "
             f"(IK solved): servo {rt('draw_servo_new_path')} ({cost('draw_servo_new_path')}), "
             f"computed torque {rt('draw_computed_torque_new_path')} ({cost('draw_computed_torque_new_path')}); "
             f"a fresh robot's first drawing {s['first_draw_fresh_robot_realtime_per_cpu_s']:.0f}x")

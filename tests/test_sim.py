@@ -473,14 +473,20 @@ def test_a_solved_path_is_reused_by_every_rig_and_each_caller_gets_its_own_copy(
         robot.solve_ik(xyz + [0.001, 0.0, 0.0])
 
 
-def test_the_computed_torque_loop_sends_the_plain_control_law(ct_robot: DrawingRobot, monkeypatch) -> None:
+@pytest.mark.parametrize("law", ["compiled", "python"])
+def test_the_computed_torque_loop_sends_the_plain_control_law(law: str, ct_robot: DrawingRobot, monkeypatch) -> None:
     """Each step's torques against the law written plainly (new arrays each step, np.round), computed from
-    the joint angles the loop saw and the same encoder noise, 400 steps: equal to float rounding."""
+    the joint angles the loop saw and the same encoder noise, 400 steps: equal to float rounding, for the
+    compiled law and the Python one. The law is also called with another simulation's data before each
+    step: it leaves that data alone and does not count the call as a step."""
+    from sim import torque_loop
     from sim.control import interp_rows, friction_torques, pen_contact_torques, pen_force
     from sim.plant import encoder_reading
     from sim.tracking import VELOCITY_FILTER_S, simulate_joint_trajectory
 
+    monkeypatch.setattr(torque_loop, "DEFAULT_LAW", law)
     r = ct_robot
+    other = mujoco.MjData(r.model)
     K, dt = 400, r.dt
     t = np.arange(K) * dt
     q_d = r.q_centre + 0.05 * np.sin(2.0 * np.pi * np.outer(t, np.linspace(0.5, 1.1, 7)))
@@ -495,6 +501,7 @@ def test_the_computed_torque_loop_sends_the_plain_control_law(ct_robot: DrawingR
     def set_law(law):  # the law installed as MuJoCo's control callback (a C function), watched at each step
         def watched(m, d):
             seen_q.append(d.qpos[:7].copy())
+            law(m._address, other._address)  # another simulation's data: ignored
             law(m._address, d._address)
             sent.append(d.ctrl[:7].copy())  # what the law hands the physics
 
@@ -503,7 +510,8 @@ def test_the_computed_torque_loop_sends_the_plain_control_law(ct_robot: DrawingR
     monkeypatch.setattr(mujoco, "set_mjcb_control", set_law)
     log = simulate_joint_trajectory(r, 0.0, q_d, qd_d, qdd_d)
     monkeypatch.undo()
-    assert len(sent) == K
+    assert len(sent) == K and not other.ctrl.any()
+    assert torque_loop.resolve_law(r, law) == law
     assert np.array_equal(log.sim_q, np.array(seen_q))  # the log's joint angles are the ones the encoders read
 
     r.encoder_rng.bit_generator.state = rng_state
@@ -528,12 +536,23 @@ def test_the_computed_torque_loop_sends_the_plain_control_law(ct_robot: DrawingR
     assert np.ptp(np.array(sent), axis=0).min() > 0.01  # the torques moved: the comparison means something
 
 
-def test_the_ideal_computed_torque_law_in_the_rollout_equals_the_plain_loop_stepped_from_python() -> None:
-    """The law as MuJoCo's control callback inside the rollout against the same law stepped from Python:
-    the same joint angles, torques, pen force and contacts, to the bit."""
+@pytest.mark.parametrize("law", ["compiled", "python"])
+def test_the_ideal_computed_torque_law_in_the_rollout_equals_the_plain_loop_stepped_from_python(law: str, monkeypatch) -> None:
+    """The law as MuJoCo's control callback inside the rollout against the same law stepped from Python
+    with the same RNEA (Pinocchio's for the Python law, the compiled one for the compiled law): the same
+    joint angles, torques, pen force and contacts, to the bit."""
+    from sim import torque_loop
     from sim.tracking import simulate_joint_trajectory
 
+    monkeypatch.setattr(torque_loop, "DEFAULT_LAW", law)
     r = DrawingRobot(control="computed_torque", plant="ideal")
+    if law == "compiled":
+        from sim import compiled_law
+
+        params = compiled_law.rnea_params(r.kin.model)
+        rnea = lambda model, data, q, v, a: compiled_law.rnea(params, q, v, a)  # noqa: E731
+    else:
+        rnea = pin.rnea
     K, dt = 300, r.dt
     t = np.arange(K) * dt
     q_d = r.q_centre + 0.05 * np.sin(2.0 * np.pi * np.outer(t, np.linspace(0.5, 1.1, 7)))
@@ -549,7 +568,7 @@ def test_the_ideal_computed_torque_law_in_the_rollout_equals_the_plain_loop_step
     for k in range(K):
         q, v = d.qpos[:7], d.qvel[:7]
         q_ref[k] = q
-        d.ctrl[:7] = tau_ref[k] = pin.rnea(r.kin.model, r.kin.data, q, v, qdd_d[k] + kp * (q_d[k] - q) + kd * (qd_d[k] - v))
+        d.ctrl[:7] = tau_ref[k] = rnea(r.kin.model, r.kin.data, q, v, qdd_d[k] + kp * (q_d[k] - q) + kd * (qd_d[k] - v))
         mujoco.mj_step(m, d)
         for i in range(d.ncon):
             if {d.contact.geom1[i], d.contact.geom2[i]} == {r.tip_geom, r.table_geom}:
@@ -562,8 +581,12 @@ def test_the_ideal_computed_torque_law_in_the_rollout_equals_the_plain_loop_step
 
 
 def test_an_exception_in_the_computed_torque_law_stops_the_drawing_and_is_raised(ct_robot: DrawingRobot, monkeypatch) -> None:
-    """A C callback cannot raise: the law's exception (here a Ctrl-C) is kept, the law stops, and the drawing
-    raises it at the end of the chunk; MuJoCo's callback is uninstalled."""
+    """A C callback cannot raise: the Python law's exception (here a Ctrl-C) is kept, the law stops, and the
+    drawing raises it at the end of the chunk; MuJoCo's callback is uninstalled. (The compiled law's own
+    failures: tests/test_compiled_law.py.)"""
+    from sim import torque_loop
+
+    monkeypatch.setattr(torque_loop, "DEFAULT_LAW", "python")
     calls = []
     real_rnea = pin.rnea
 

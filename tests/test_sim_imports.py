@@ -43,7 +43,7 @@ def test_sim_has_no_import_circle():
 
 def test_layers_run_model_files_plant_controllers_drawing():
     g = _graph()
-    upper = ["steplog", "torque_loop", "tracking", "drawing", "teaching", "robot"]
+    upper = ["steplog", "compiled_law", "torque_loop", "tracking", "drawing", "teaching", "robot"]
     below = {"viewer": {"plant", "plant_writer", "rig", "control", *upper},
              "plant": {"plant_writer", "rig", "control", "controller_model", *upper},
              "plant_writer": {"rig", "control", "controller_model", *upper},
@@ -51,8 +51,9 @@ def test_layers_run_model_files_plant_controllers_drawing():
              "rig": {"control", *upper},
              "control": set(upper),
              "steplog": set(upper[1:]),
-             "torque_loop": set(upper[2:]),
-             "tracking": set(upper[3:]),
+             "compiled_law": set(upper[2:]),
+             "torque_loop": set(upper[3:]),
+             "tracking": set(upper[4:]),
              "drawing": {"teaching", "robot"},
              "teaching": {"robot"}}
     for mod, forbidden in below.items():
