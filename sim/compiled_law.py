@@ -54,8 +54,9 @@ FAILED_STEP_OUT_OF_RANGE, FAILED_TORQUE_NOT_FINITE = 1, 2
 
 # the model parameters per joint (rnea_params): the joint placement in its parent's frame (rotation,
 # row-major, and translation), the unit axis, the body's mass, centre of mass and rotational inertia
-# about it (in the joint's frame), the armature; then the gravity vector
-_R0, _P0, _AX, _MASS, _COM, _IC, _ARM, _PJ = 0, 9, 12, 15, 16, 19, 28, 29
+# about it (in the joint's frame), the armature, the products R0 [u]x and (R0 u) u^T of Rodrigues'
+# formula; then the gravity vector
+_R0, _P0, _AX, _MASS, _COM, _IC, _ARM, _RX, _RU, _PJ = 0, 9, 12, 15, 16, 19, 28, 29, 38, 47
 _NPARAM = _N * _PJ + 3
 # the RNEA's work per body (the base, then each joint's): the placement's rotation at q, the velocity,
 # acceleration, force (linear, angular), the momentum I v, a temporary (9)
@@ -143,6 +144,9 @@ def rnea_params(model: pin.Model) -> np.ndarray:
         p[o + _COM:o + _COM + 3] = inertia.lever
         p[o + _IC:o + _IC + 9] = inertia.inertia.ravel()
         p[o + _ARM] = model.armature[j]
+        skew = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+        p[o + _RX:o + _RX + 9] = (placement.rotation @ skew).ravel()
+        p[o + _RU:o + _RU + 9] = np.outer(placement.rotation @ axis, axis).ravel()
     p[_N * _PJ:] = model.gravity.linear
     return p
 
@@ -254,19 +258,12 @@ def _rnea_into(P, q, v, a, tau, W):
     for j in range(_N):
         o, w, b = j * _PJ, (j + 1) * _WJ, j * _WJ
         c, s = np.cos(q[j]), np.sin(q[j])
-        # the placement at q: R = R0 Rj, Rj the rotation about the unit axis u by q (Rodrigues)
+        # the placement at q: R = R0 Rj, Rj the rotation about the unit axis u by q (Rodrigues):
+        # R = c R0 + s R0 [u]x + (1 - c) (R0 u) u^T, the three matrices from rnea_params
         for i in range(_WJ):
             W[w + i] = 0.0
-        for i in range(3):
-            for k in range(3):
-                u_i, u_k = P[o + _AX + i], P[o + _AX + k]
-                skew = (0.0 if k == i else -P[o + _AX + (i + 2) % 3] if k == (i + 1) % 3
-                        else P[o + _AX + (i + 1) % 3])
-                W[w + _WT + 3 * i + k] = (1.0 - c) * u_i * u_k + s * skew + (c if i == k else 0.0)
-        for i in range(3):
-            for k in range(3):
-                for m in range(3):
-                    W[w + _WR + 3 * i + k] += P[o + _R0 + 3 * i + m] * W[w + _WT + 3 * m + k]
+        for i in range(9):
+            W[w + _WR + i] = c * P[o + _R0 + i] + s * P[o + _RX + i] + (1.0 - c) * P[o + _RU + i]
         # the parent's velocity and acceleration in this frame (SE3 actInv: R^T (x_lin - p x x_ang), R^T x_ang)
         for x in (_WV, _WA):
             for i in range(3):

@@ -207,7 +207,7 @@ def simulate_ct_ideal(
             add(qdd_d_k, mul(kp, sub(q_d_k, q, e), e), a_ref)  # qddot_d + Kp (q_d - q)
             add(a_ref, mul(kd, sub(qd_d_k, v, e), e), a_ref)  # ... + Kd (qdot_d - qdot)
             tau = rnea(model_p, data_p, q, v, a_ref)  # a new array each call: kept as the log
-            if not math.isfinite(tau.sum()):
+            if not math.isfinite(sum(tau.tolist())):  # a NaN or an infinity (the cheapest check)
                 raise _torque_error(robot, t0, len(taus))
             copyto(ctrl_j, tau)
             taus.append(tau)
@@ -295,30 +295,30 @@ def simulate_ct_measured(
     rnea, dot = pin.rnea, A.dot
     add, div, rint = np.add, np.divide, np.rint
     quanta = np.full(N_JOINTS, quantum)  # an array: numpy divides by it faster than by a Python float
-    rows = zip(noise, a_ref0, itertools.cycle(views))
+    rows = zip(itertools.count(), noise, a_ref0, itertools.cycle(views))
 
     # The law runs as MuJoCo's control callback inside each step of mujoco.rollout (after the
     # position and velocity stages, before the actuation: the state it reads is the one at t_k),
     # which also records the sensors; the rollout's controls put the feed-forward tau_ff(k) in
     # ctrl first, the law adds the RNEA to it.
-    address, failure, steps = d._address, [], itertools.count()
+    address, failure = d._address, []
 
     def py_law(m_ptr: int, d_ptr: int) -> None:  # MuJoCo's control callback (see rollout_with_law)
         if d_ptr != address or failure:
             return
         try:
-            k = next(steps)
-            noise_k, a_ref0_k, (c, z, out, acc, q_m, v_f) = next(rows)
+            k, noise_k, a_ref0_k, (c, z, out, acc, q_m, v_f) = next(rows)
             add(q_j, noise_k, c)  # the encoders: noisy, quantised
             if quantise:
                 rint(div(c, quanta, c), c)
             dot(z, out)
             add(acc, a_ref0_k, acc)
-            add(ctrl_j, rnea(model_p, data_p, q_m, v_f, acc), ctrl_j)
-            if not math.isfinite(ctrl_j.sum()):
+            tau = rnea(model_p, data_p, q_m, v_f, acc)
+            if not math.isfinite(sum(tau.tolist())):  # a NaN or an infinity (the cheapest check)
                 raise _torque_error(robot, t0, k)
+            add(ctrl_j, tau, ctrl_j)
         except StopIteration:
-            failure.append(_step_error(k, K))
+            failure.append(_step_error(K, K))
         except BaseException as exc:
             failure.append(exc)
 
