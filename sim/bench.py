@@ -167,13 +167,15 @@ def run_speed(repeat: int = 5) -> dict:
             times[name].append(time.process_time() - c)
     out: dict = {"workload": "20 x 10 cm eight in 10 s on the realistic plant", "simulated_s": sim_s,
                  "steps": int(len(ctrl)), "repeat": repeat, "first_draw_fresh_robot_cpu_s": first_cpu,
-                 "first_draw_fresh_robot_realtime_per_cpu_s": sim_s / first_cpu, "first_draw_fresh_ct_robot_cpu_s": first_ct_cpu,
-                 "computed_torque_law": law,
+                 "first_draw_fresh_robot_realtime_per_cpu_s": sim_s / first_cpu,
+                 "first_draw_fresh_ct_robot_cpu_s": first_ct_cpu, "computed_torque_law": law,
                  "computed_torque_law_load_s": law_load_s}
     if law == "compiled":
-        from . import compiled_law
+        from .compiled_law import LOAD_SECONDS, LOADED_FROM_CACHE
 
-        out["computed_torque_law_from_cache"] = compiled_law.LOADED_FROM_CACHE
+        # the import's own account (numba and the law), and whether the law came from numba's cache
+        out["computed_torque_law_load_s"] = LOAD_SECONDS
+        out["computed_torque_law_from_cache"] = LOADED_FROM_CACHE
     for name, ts in times.items():
         out[name] = {"cpu_s": ts, "realtime_per_cpu_s": [sim_s / max(ts), sim_s / min(ts)]}
     bare = min(times["bare_mj_step"])

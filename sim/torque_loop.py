@@ -43,15 +43,15 @@ _LAW_LOCK = threading.Lock()
 _LAW_CALLBACK = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
 
 
-def _compiled_law_module():
-    """:mod:`sim.compiled_law` (numba imported, the law compiled or loaded from its cache), or None without numba."""
+def _compiled_rnea_params():
+    """``sim.compiled_law.rnea_params`` (on first use numba imported, the law compiled or loaded from its cache), or None without numba."""
     try:
-        from . import compiled_law
+        from .compiled_law import rnea_params
     except ModuleNotFoundError as exc:
         if exc.name in ("numba", "llvmlite"):
             return None
         raise
-    return compiled_law
+    return rnea_params
 
 
 def resolve_law(robot: "Rig", law: str | None = None) -> str:
@@ -66,13 +66,13 @@ def resolve_law(robot: "Rig", law: str | None = None) -> str:
         raise SimError(f"law must be one of {LAWS}; got {law!r}")
     if law == "python":
         return law
-    compiled = _compiled_law_module()
-    if compiled is None:
+    rnea_params = _compiled_rnea_params()
+    if rnea_params is None:
         if law == "compiled":
             raise SimError("the compiled computed-torque law needs numba (pip install numba); law='python' runs without")
         return "python"
     try:
-        compiled.rnea_params(robot.kin.model)
+        rnea_params(robot.kin.model)
     except SimError:
         if law == "compiled":
             raise
@@ -110,9 +110,11 @@ class _PythonLaw:
 class _CompiledLaw:
     """The compiled law of one rollout (``sim.compiled_law.CompiledLaw``), its failures raised as the Python law's."""
 
-    def __init__(self, module, law, robot: "Rig", t0: float) -> None:
-        self.module, self.law, self.robot, self.t0 = module, law, robot, t0
-        self.callback = module.callback()
+    def __init__(self, law, robot: "Rig", t0: float) -> None:
+        from .compiled_law import FAILED_STEP_OUT_OF_RANGE, FAILED_TORQUE_NOT_FINITE, callback
+
+        self.law, self.robot, self.t0 = law, robot, t0
+        self.callback, self.codes = callback(), (FAILED_STEP_OUT_OF_RANGE, FAILED_TORQUE_NOT_FINITE)
 
     def arm(self) -> None:
         self.law.arm()
@@ -122,9 +124,9 @@ class _CompiledLaw:
 
     def raise_failure(self) -> None:
         code, k = self.law.failure()
-        if code == self.module.FAILED_STEP_OUT_OF_RANGE:
+        if code == self.codes[0]:
             raise _step_error(k, self.law.steps)
-        if code == self.module.FAILED_TORQUE_NOT_FINITE:
+        if code == self.codes[1]:
             raise _torque_error(self.robot, self.t0, k)
 
 
@@ -185,11 +187,12 @@ def simulate_ct_ideal(
     K = len(q_d)
     model_p, data_p = robot.kin.model, robot.kin.data
     if resolve_law(robot, law) == "compiled":
-        compiled = _compiled_law_module()
+        from .compiled_law import IDEAL, CompiledLaw, rnea_params
+
         taus = np.empty((K, N_JOINTS))
-        c_law = compiled.CompiledLaw(compiled.IDEAL, d, compiled.rnea_params(model_p),
-                                     (robot.ct_omega**2, 2.0 * robot.ct_omega), (q_d, qd_d, qdd_d), tau=taus)
-        sens, wall = rollout_with_law(robot, _CompiledLaw(compiled, c_law, robot, t0), np.zeros((K, m.nu)), t0)
+        c_law = CompiledLaw(IDEAL, d, rnea_params(model_p), (robot.ct_omega**2, 2.0 * robot.ct_omega),
+                            (q_d, qd_d, qdd_d), tau=taus)
+        sens, wall = rollout_with_law(robot, _CompiledLaw(c_law, robot, t0), np.zeros((K, m.nu)), t0)
         return log_from_sensors(robot, t0, sens, taus, wall)
     kp, kd = np.full(N_JOINTS, robot.ct_omega**2), np.full(N_JOINTS, 2.0 * robot.ct_omega)
     q, v, ctrl_j = d.qpos[:N_JOINTS], d.qvel[:N_JOINTS], d.ctrl[:N_JOINTS]
@@ -280,11 +283,11 @@ def simulate_ct_measured(
     ctrl = np.zeros((K, m.nu))
     ctrl[:, robot.actuator_ids] = tau_ff
     if resolve_law(robot, law) == "compiled":  # the same law, the filter's rows of A written out
-        compiled = _compiled_law_module()
-        c_law = compiled.CompiledLaw(compiled.MEASURED, d, compiled.rnea_params(model_p), (kp, kd),
-                                     (noise, a_ref0, noise), state=np.r_[c0, np.zeros(N_JOINTS)],
-                                     encoder=(quantum if quantise else 0.0, 1.0 - alpha, g, s))
-        sens, wall = rollout_with_law(robot, _CompiledLaw(compiled, c_law, robot, t0), ctrl, t0)
+        from .compiled_law import MEASURED, CompiledLaw, rnea_params
+
+        c_law = CompiledLaw(MEASURED, d, rnea_params(model_p), (kp, kd), (noise, a_ref0, noise),
+                            state=np.r_[c0, np.zeros(N_JOINTS)], encoder=(quantum if quantise else 0.0, 1.0 - alpha, g, s))
+        sens, wall = rollout_with_law(robot, _CompiledLaw(c_law, robot, t0), ctrl, t0)
         return log_from_sensors(robot, t0, sens, sens[:, robot.sensor_adr["jtau"]].copy(), wall)
     buf = np.zeros((2, 5 * N_JOINTS))
     buf[0, 21:28] = c0
