@@ -17,8 +17,8 @@ torque), which it records for the caller to raise (:meth:`CompiledLaw.failure`).
 
 The compiled code reaches the table through a linker symbol, not a baked-in address: the
 symbol is bound to this process's table when this module is imported, before the code is
-compiled or loaded, so numba's on-disk cache (``cache=True``, next to this file) is safe to
-share between processes. Importing this module imports numba and compiles the law (or loads it
+compiled or loaded, so numba's on-disk cache (``cache=True``: ``sim/__pycache__``, or numba's
+user cache where that is read-only) is safe to share between processes. Importing this module imports numba and compiles the law (or loads it
 from the cache): :mod:`sim.torque_loop` does so on the first computed-torque rollout, never
 ``import sim``; :data:`LOAD_SECONDS` says how long it took.
 """
@@ -47,10 +47,14 @@ _N = 7
 if N_JOINTS != _N:
     raise SimError(f"sim.compiled_law is written for {_N} joints; sim.kinematics has N_JOINTS = {N_JOINTS}")
 
-#: the two laws: the true state (ideal plant) and the encoders (any other plant)
-IDEAL, MEASURED = 1, 2
-#: failure codes the callback records: called for a step beyond the rollout; a torque not finite
-FAILED_STEP_OUT_OF_RANGE, FAILED_TORQUE_NOT_FINITE = 1, 2
+IDEAL = 1
+"""The law through the true state (the ideal plant)."""
+MEASURED = 2
+"""The law through the encoders (any other plant)."""
+FAILED_STEP_OUT_OF_RANGE = 1
+"""Failure code: the callback was called for a step beyond the rollout."""
+FAILED_TORQUE_NOT_FINITE = 2
+"""Failure code: a computed torque was not finite."""
 
 # the model parameters per joint (rnea_params): the joint placement in its parent's frame (rotation,
 # row-major, and translation), the unit axis, the body's mass, centre of mass and rotational inertia
@@ -357,7 +361,7 @@ def _law(m_ptr, d_ptr):  # MuJoCo's control callback, once per step after the ve
     ci[_STEP] = k + 1
 
 
-#: the wall time (s) this module's import took in this process: numba's import and the law compiled or loaded
 LOAD_SECONDS = time.perf_counter() - _WALL0
-#: whether the law came from numba's on-disk cache (else it was compiled in this process)
+"""The wall time (s) this module's import took in this process: numba's import and the law compiled or loaded."""
 LOADED_FROM_CACHE = bool(_law.cache_hits)
+"""Whether the law came from numba's on-disk cache (else it was compiled in this process)."""
