@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import ctypes
 import itertools
-import math
 import threading
 import time
 
@@ -91,10 +90,16 @@ def _torque_error(robot: "Rig", t0: float, k: int) -> Exception:
 
 
 class _PythonLaw:
-    """A law written in Python, as MuJoCo's control callback through a ctypes trampoline."""
+    """A law written in Python, as MuJoCo's control callback through a ctypes trampoline.
 
-    def __init__(self, law, failure: list) -> None:
-        self.callback, self.failure = _LAW_CALLBACK(law), failure
+    The law appends each step's torque (7,) to ``torques`` and its exception to ``failure``;
+    after each chunk the new torques are checked at once (a NaN or an infinity is raised as the
+    compiled law's is, at its step), then the exception is raised.
+    """
+
+    def __init__(self, law, failure: list, torques: list, robot: "Rig", t0: float) -> None:
+        self.callback, self.failure, self.torques, self.robot, self.t0 = _LAW_CALLBACK(law), failure, torques, robot, t0
+        self.checked = 0
 
     def arm(self) -> None:
         pass
@@ -103,6 +108,12 @@ class _PythonLaw:
         pass
 
     def raise_failure(self) -> None:
+        new = self.torques[self.checked:]
+        if new:
+            bad = ~np.isfinite(np.array(new)).all(axis=1)
+            if bad.any():
+                raise _torque_error(self.robot, self.t0, self.checked + int(np.argmax(bad)))
+            self.checked = len(self.torques)
         if self.failure:
             raise self.failure[0]
 
@@ -210,8 +221,6 @@ def simulate_ct_ideal(
             add(qdd_d_k, mul(kp, sub(q_d_k, q, e), e), a_ref)  # qddot_d + Kp (q_d - q)
             add(a_ref, mul(kd, sub(qd_d_k, v, e), e), a_ref)  # ... + Kd (qdot_d - qdot)
             tau = rnea(model_p, data_p, q, v, a_ref)  # a new array each call: kept as the log
-            if not math.isfinite(sum(tau.tolist())):  # a NaN or an infinity (the cheapest check)
-                raise _torque_error(robot, t0, len(taus))
             copyto(ctrl_j, tau)
             taus.append(tau)
         except StopIteration:
@@ -219,7 +228,7 @@ def simulate_ct_ideal(
         except BaseException as exc:
             failure.append(exc)
 
-    sens, wall = rollout_with_law(robot, _PythonLaw(py_law, failure), np.zeros((K, m.nu)), t0)
+    sens, wall = rollout_with_law(robot, _PythonLaw(py_law, failure, taus, robot, t0), np.zeros((K, m.nu)), t0)
     return log_from_sensors(robot, t0, sens, np.array(taus).reshape(K, N_JOINTS), wall)
 
 
@@ -298,7 +307,8 @@ def simulate_ct_measured(
     rnea, dot = pin.rnea, A.dot
     add, div, rint = np.add, np.divide, np.rint
     quanta = np.full(N_JOINTS, quantum)  # an array: numpy divides by it faster than by a Python float
-    rows = zip(itertools.count(), noise, a_ref0, itertools.cycle(views))
+    rows = zip(noise, a_ref0, itertools.cycle(views))
+    taus: list[np.ndarray] = []
 
     # The law runs as MuJoCo's control callback inside each step of mujoco.rollout (after the
     # position and velocity stages, before the actuation: the state it reads is the one at t_k),
@@ -310,21 +320,20 @@ def simulate_ct_measured(
         if d_ptr != address or failure:
             return
         try:
-            k, noise_k, a_ref0_k, (c, z, out, acc, q_m, v_f) = next(rows)
+            noise_k, a_ref0_k, (c, z, out, acc, q_m, v_f) = next(rows)
             add(q_j, noise_k, c)  # the encoders: noisy, quantised
             if quantise:
                 rint(div(c, quanta, c), c)
             dot(z, out)
             add(acc, a_ref0_k, acc)
-            tau = rnea(model_p, data_p, q_m, v_f, acc)
-            if not math.isfinite(sum(tau.tolist())):  # a NaN or an infinity (the cheapest check)
-                raise _torque_error(robot, t0, k)
+            tau = rnea(model_p, data_p, q_m, v_f, acc)  # a new array each call: kept for the checks
             add(ctrl_j, tau, ctrl_j)
+            taus.append(tau)
         except StopIteration:
             failure.append(_step_error(K, K))
         except BaseException as exc:
             failure.append(exc)
 
-    sens, wall = rollout_with_law(robot, _PythonLaw(py_law, failure), ctrl, t0)
+    sens, wall = rollout_with_law(robot, _PythonLaw(py_law, failure, taus, robot, t0), ctrl, t0)
     # the torque the joints received (delayed, clamped at the limits)
     return log_from_sensors(robot, t0, sens, sens[:, robot.sensor_adr["jtau"]].copy(), wall)
