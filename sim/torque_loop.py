@@ -117,6 +117,9 @@ class _PythonLaw:
         if self.failure:
             raise self.failure[0]
 
+    def steps_run(self) -> int:
+        return len(self.torques)
+
 
 class _CompiledLaw:
     """The compiled law of one rollout (``sim.compiled_law.CompiledLaw``), its failures raised as the Python law's."""
@@ -140,6 +143,9 @@ class _CompiledLaw:
         if code == self.codes[1]:
             raise _torque_error(self.robot, self.t0, k)
 
+    def steps_run(self) -> int:
+        return self.law.steps_run()
+
 
 def rollout_with_law(robot: "Rig", law, ctrl: np.ndarray, t0: float) -> tuple[np.ndarray, float]:
     """Step ``robot`` from path time ``t0`` through ``len(ctrl)`` steps in ``mujoco.rollout``, closed by ``law``.
@@ -154,8 +160,8 @@ def rollout_with_law(robot: "Rig", law, ctrl: np.ndarray, t0: float) -> tuple[np
     (an exception of a Python law, a Ctrl-C included), which ``law.raise_failure()`` raises at the
     end of the chunk (``robot.rollout_chunk_steps``). The rollout records the sensors (K,
     nsensordata); the recorded steps are checked for NaN, runaway speeds and resets
-    (``UnstableSimulationError``). The live state ends at the last step's. Returns the sensors and
-    the rollout's wall time.
+    (``UnstableSimulationError``), and the law must have run every step (``SimError``). The live
+    state ends at the last step's. Returns the sensors and the rollout's wall time.
     """
     m, d = robot.model, robot.data
     if len(ctrl) == 0:
@@ -182,6 +188,9 @@ def rollout_with_law(robot: "Rig", law, ctrl: np.ndarray, t0: float) -> tuple[np
     mujoco.mj_forward(m, d)
     a = robot.sensor_adr
     check_log(robot, t0 + robot.dt * np.arange(len(ctrl)), sens[:, a["q"]], sens[:, a["qd"]])
+    if law.steps_run() != len(ctrl):  # a law that skipped steps would leave a log without its torques
+        raise SimError(f"the computed-torque law ran {law.steps_run()} of the rollout's {len(ctrl)} steps; "
+                       "expected one call per step on the robot's own MjData")
     return sens, wall
 
 

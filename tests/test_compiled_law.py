@@ -161,6 +161,23 @@ def test_a_law_called_more_often_than_the_rollout_steps_is_an_error(law: str, re
         torque_loop.simulate_ct_measured(realistic, 0.0, q_d, qd_d, qdd_d, law=law)
 
 
+@pytest.mark.parametrize("law", ["compiled", "python"])
+def test_a_law_that_never_saw_the_robots_data_is_an_error_not_a_log_without_torques(
+        law: str, realistic: DrawingRobot, monkeypatch) -> None:
+    real_set = mujoco.set_mjcb_control
+    other = mujoco.MjData(realistic.model)
+
+    def set_elsewhere(callback):  # the law only ever called with another simulation's data
+        real_set((lambda m, d: callback(m._address, other._address)) if callback is not None else None)
+
+    monkeypatch.setattr(mujoco, "set_mjcb_control", set_elsewhere)
+    q_d, qd_d, qdd_d = _test_trajectory(realistic, 200)
+    realistic.reset(q_d[0])
+    with pytest.raises(SimError, match="law ran 0 of the rollout's 200 steps"):
+        torque_loop.simulate_ct_measured(realistic, 0.0, q_d, qd_d, qdd_d, law=law)
+    assert not other.ctrl.any()
+
+
 def test_the_law_compiles_apart_from_import_sim_and_a_cached_law_finds_this_process_table(ideal: DrawingRobot) -> None:
     """``import sim`` and a servo drawing import no numba; a new process whose law comes from numba's cache
     (the code reaches its context table through a symbol bound per process, no address baked in) draws
