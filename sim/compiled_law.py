@@ -227,34 +227,10 @@ class CompiledLaw:
 
 
 @_jit
-def _cross(A, i, B, k, C, c, scale):  # C[c:c+3] += scale (A[i:i+3] x B[k:k+3])
-    C[c] += scale * (A[i + 1] * B[k + 2] - A[i + 2] * B[k + 1])
-    C[c + 1] += scale * (A[i + 2] * B[k] - A[i] * B[k + 2])
-    C[c + 2] += scale * (A[i] * B[k + 1] - A[i + 1] * B[k])
-
-@_jit
-def _rotate(R, r, X, x, Z, z, transpose):  # Z[z:z+3] += R X[x:x+3] (or R^T), R row-major at R[r:r+9]
-    for i in range(3):
-        for k in range(3):
-            Z[z + i] += (R[r + 3 * k + i] if transpose else R[r + 3 * i + k]) * X[x + k]
-
-@_jit
-def _inertia(P, o, X, x, Z, z):  # Z[z:z+6] = I X[x:x+6]: [m (x_lin - c x x_ang), Ic x_ang + c x Z_lin]
-    for i in range(6):
-        Z[z + i] = 0.0
-    for i in range(3):
-        Z[z + i] = X[x + i]
-    _cross(P, o + _COM, X, x + 3, Z, z, -1.0)
-    for i in range(3):
-        Z[z + i] *= P[o + _MASS]
-        for k in range(3):
-            Z[z + 3 + i] += P[o + _IC + 3 * i + k] * X[x + 3 + k]
-    _cross(P, o + _COM, Z, z, Z, z + 3, 1.0)
-
-@_jit
 def _rnea_into(P, q, v, a, tau, W):
-    # Featherstone's RNEA in each joint's frame, Pinocchio's conventions: motions and forces
-    # [linear, angular]; the base (block 0 of W) at rest, accelerating at -gravity; + armature a
+    """Featherstone's RNEA in each joint's frame, Pinocchio's conventions: motions and forces [linear,
+    angular]; the base (block 0 of W) at rest, accelerating at -gravity; the armature times qddot added.
+    One function (cross products written out, (i + 1) % 3 and (i + 2) % 3): numba compiles it at once."""
     for i in range(_WJ):
         W[i] = 0.0
     for i in range(3):
@@ -264,29 +240,45 @@ def _rnea_into(P, q, v, a, tau, W):
         c, s = np.cos(q[j]), np.sin(q[j])
         # the placement at q: R = R0 Rj, Rj the rotation about the unit axis u by q (Rodrigues):
         # R = c R0 + s R0 [u]x + (1 - c) (R0 u) u^T, the three matrices from rnea_params
-        for i in range(_WJ):
-            W[w + i] = 0.0
         for i in range(9):
             W[w + _WR + i] = c * P[o + _R0 + i] + s * P[o + _RX + i] + (1.0 - c) * P[o + _RU + i]
         # the parent's velocity and acceleration in this frame (SE3 actInv: R^T (x_lin - p x x_ang), R^T x_ang)
         for x in (_WV, _WA):
             for i in range(3):
-                W[w + _WT + i] = W[b + x + i]
-            _cross(P, o + _P0, W, b + x + 3, W, w + _WT, -1.0)
-            _rotate(W, w + _WR, W, w + _WT, W, w + x, True)
-            _rotate(W, w + _WR, W, b + x + 3, W, w + x + 3, True)
-        for i in range(3):  # + S qdot, S qddot (S = [0, u])
+                i1, i2 = (i + 1) % 3, (i + 2) % 3
+                W[w + _WT + i] = W[b + x + i] - (P[o + _P0 + i1] * W[b + x + 3 + i2] - P[o + _P0 + i2] * W[b + x + 3 + i1])
+            for i in range(3):
+                W[w + x + i] = 0.0
+                W[w + x + 3 + i] = 0.0
+                for k in range(3):
+                    W[w + x + i] += W[w + _WR + 3 * k + i] * W[w + _WT + k]
+                    W[w + x + 3 + i] += W[w + _WR + 3 * k + i] * W[b + x + 3 + k]
+        for i in range(3):  # + S qdot, S qddot (S = [0, u]), then + v x (S qdot), the joint's bias acceleration
             W[w + _WV + 3 + i] += P[o + _AX + i] * v[j]
             W[w + _WA + 3 + i] += P[o + _AX + i] * a[j]
-        # + v x (S qdot), the joint's bias acceleration
-        _cross(W, w + _WV, P, o + _AX, W, w + _WA, v[j])
-        _cross(W, w + _WV + 3, P, o + _AX, W, w + _WA + 3, v[j])
-        # f = I a + v x* (I v): [w x h_lin, w x h_ang + v_lin x h_lin] with h = I v
-        _inertia(P, o, W, w + _WV, W, w + _WH)
-        _inertia(P, o, W, w + _WA, W, w + _WF)
-        _cross(W, w + _WV + 3, W, w + _WH, W, w + _WF, 1.0)
-        _cross(W, w + _WV + 3, W, w + _WH + 3, W, w + _WF + 3, 1.0)
-        _cross(W, w + _WV, W, w + _WH, W, w + _WF + 3, 1.0)
+        for i in range(3):
+            i1, i2 = (i + 1) % 3, (i + 2) % 3
+            u1, u2 = P[o + _AX + i1] * v[j], P[o + _AX + i2] * v[j]
+            W[w + _WA + i] += W[w + _WV + i1] * u2 - W[w + _WV + i2] * u1
+            W[w + _WA + 3 + i] += W[w + _WV + 3 + i1] * u2 - W[w + _WV + 3 + i2] * u1
+        # h = I v, then f = I a (the spatial inertia: mass m, centre of mass c, rotational inertia Ic about
+        # it: [m (x_lin - c x x_ang), Ic x_ang + c x f_lin])
+        for x, z in ((_WV, _WH), (_WA, _WF)):
+            for i in range(3):
+                i1, i2 = (i + 1) % 3, (i + 2) % 3
+                W[w + z + i] = P[o + _MASS] * (W[w + x + i] - (P[o + _COM + i1] * W[w + x + 3 + i2]
+                                                               - P[o + _COM + i2] * W[w + x + 3 + i1]))
+            for i in range(3):
+                i1, i2 = (i + 1) % 3, (i + 2) % 3
+                W[w + z + 3 + i] = (P[o + _COM + i1] * W[w + z + i2] - P[o + _COM + i2] * W[w + z + i1])
+                for k in range(3):
+                    W[w + z + 3 + i] += P[o + _IC + 3 * i + k] * W[w + x + 3 + k]
+        # f += v x* h: [w x h_lin, w x h_ang + v_lin x h_lin]
+        for i in range(3):
+            i1, i2 = (i + 1) % 3, (i + 2) % 3
+            W[w + _WF + i] += W[w + _WV + 3 + i1] * W[w + _WH + i2] - W[w + _WV + 3 + i2] * W[w + _WH + i1]
+            W[w + _WF + 3 + i] += (W[w + _WV + 3 + i1] * W[w + _WH + 3 + i2] - W[w + _WV + 3 + i2] * W[w + _WH + 3 + i1]
+                                   + W[w + _WV + i1] * W[w + _WH + i2] - W[w + _WV + i2] * W[w + _WH + i1])
     for j in range(_N - 1, -1, -1):
         o, w, b = j * _PJ, (j + 1) * _WJ, j * _WJ
         tau[j] = P[o + _ARM] * a[j]
@@ -295,11 +287,14 @@ def _rnea_into(P, q, v, a, tau, W):
         # the parent takes the force through the placement (SE3 act: R f_lin, R f_ang + p x R f_lin)
         for i in range(3):
             W[w + _WT + i] = 0.0
-        _rotate(W, w + _WR, W, w + _WF, W, w + _WT, False)
+            for k in range(3):
+                W[w + _WT + i] += W[w + _WR + 3 * i + k] * W[w + _WF + k]
+                W[b + _WF + 3 + i] += W[w + _WR + 3 * i + k] * W[w + _WF + 3 + k]
         for i in range(3):
+            i1, i2 = (i + 1) % 3, (i + 2) % 3
             W[b + _WF + i] += W[w + _WT + i]
-        _rotate(W, w + _WR, W, w + _WF + 3, W, b + _WF + 3, False)
-        _cross(P, o + _P0, W, w + _WT, W, b + _WF + 3, 1.0)
+            W[b + _WF + 3 + i] += P[o + _P0 + i1] * W[w + _WT + i2] - P[o + _P0 + i2] * W[w + _WT + i1]
+
 
 @numba.cfunc(types.void(types.voidptr, types.voidptr), error_model="numpy", cache=True)
 def _law(m_ptr, d_ptr):  # MuJoCo's control callback, once per step after the velocity stage
