@@ -45,11 +45,11 @@ _LAW_CALLBACK = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
 def _compiled_rnea_params():
     """``sim.compiled_law.rnea_params`` (on first use numba imported, the law compiled or loaded from its cache), or None without numba."""
     try:
-        from .compiled_law import rnea_params
-    except ModuleNotFoundError as exc:
-        if exc.name in ("numba", "llvmlite"):
-            return None
-        raise
+        import numba  # noqa: F401  (missing, or not importable here: a numpy it does not support, say)
+    except ImportError:
+        return None
+    from .compiled_law import rnea_params
+
     return rnea_params
 
 
