@@ -2,6 +2,9 @@
 
 The ideal plant closes the loop through the true state, any other plant through the encoders
 (noise, quantisation, the filtered difference of the angles); :mod:`sim.tracking` dispatches here.
+The law runs compiled (:mod:`sim.compiled_law`, numba: no Python per step) where numba imports
+and the Pinocchio model is a chain of revolute joints, else as the Python law written here with
+Pinocchio's RNEA, which is also the reference the compiled one is tested against.
 """
 
 from __future__ import annotations
@@ -16,14 +19,20 @@ import numpy as np
 import pinocchio as pin
 
 from .control import interp_rows, friction_torques, pen_contact_torques, pen_force
+from .errors import SimError, UnstableSimulationError
 from .kinematics import N_JOINTS
 from .rig import Rig
 from .steplog import StepLog, check_log, log_from_sensors, rollout_chunked
 
-__all__ = ["VELOCITY_FILTER_S", "rollout_with_law", "simulate_ct_ideal", "simulate_ct_measured"]
+__all__ = ["VELOCITY_FILTER_S", "LAWS", "DEFAULT_LAW", "resolve_law", "rollout_with_law", "simulate_ct_ideal",
+           "simulate_ct_measured"]
 
 #: time constant (s) of the first-order filter on the differentiated encoder angles (computed torque)
 VELOCITY_FILTER_S = 0.001
+#: the computed-torque laws: compiled (sim.compiled_law), the Python law; "auto": compiled where it can run
+LAWS = ("auto", "compiled", "python")
+#: the law a computed-torque rollout runs unless it is given one
+DEFAULT_LAW = "auto"
 
 
 #: one closed-loop rollout at a time per process: MuJoCo's control callback is global
@@ -33,19 +42,126 @@ _LAW_LOCK = threading.Lock()
 _LAW_CALLBACK = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
 
 
-def rollout_with_law(robot: "Rig", law, failure: list, ctrl: np.ndarray, t0: float) -> tuple[np.ndarray, float]:
+def _compiled_rnea_params():
+    """``sim.compiled_law.rnea_params`` (on first use numba imported, the law compiled or loaded from its cache), or None without numba."""
+    try:
+        import numba  # noqa: F401  (missing, or not importable here: a numpy it does not support, say)
+    except ImportError:
+        return None
+    from .compiled_law import rnea_params
+
+    return rnea_params
+
+
+def resolve_law(robot: "Rig", law: str | None = None) -> str:
+    """The law a computed-torque rollout of ``robot`` runs: ``"compiled"`` or ``"python"``.
+
+    ``law`` (default :data:`DEFAULT_LAW`): ``"auto"`` is the compiled law where numba imports and
+    ``robot``'s Pinocchio model is a 7-joint chain of revolute joints, else the Python law;
+    ``"compiled"`` raises ``SimError`` where it cannot run.
+    """
+    law = DEFAULT_LAW if law is None else law
+    if law not in LAWS:
+        raise SimError(f"law must be one of {LAWS}; got {law!r}")
+    if law == "python":
+        return law
+    rnea_params = _compiled_rnea_params()
+    if rnea_params is None:
+        if law == "compiled":
+            raise SimError("the compiled computed-torque law needs numba (pip install numba); law='python' runs without")
+        return "python"
+    try:
+        rnea_params(robot.kin.model)
+    except SimError:
+        if law == "compiled":
+            raise
+        return "python"
+    return "compiled"
+
+
+def _step_error(k: int, K: int) -> Exception:
+    return SimError(f"the computed-torque law was called for step {k} of a {K}-step rollout; expected one call per step")
+
+
+def _torque_error(robot: "Rig", t0: float, k: int) -> Exception:
+    return UnstableSimulationError(
+        f"simulation went unstable at step {k} (t = {t0 + k * robot.dt:.3f} s on the path clock): the computed "
+        "torque is not finite; expected finite joint torques")
+
+
+class _PythonLaw:
+    """A law written in Python, as MuJoCo's control callback through a ctypes trampoline.
+
+    The law appends each step's torque (7,) to ``torques`` and its exception to ``failure``;
+    after each chunk the new torques are checked at once (a NaN or an infinity is raised as the
+    compiled law's is, at its step), then the exception is raised.
+    """
+
+    def __init__(self, law, failure: list, torques: list, robot: "Rig", t0: float) -> None:
+        self.callback, self.failure, self.torques, self.robot, self.t0 = _LAW_CALLBACK(law), failure, torques, robot, t0
+        self.checked = 0
+
+    def arm(self) -> None:
+        pass
+
+    def disarm(self) -> None:
+        pass
+
+    def raise_failure(self) -> None:
+        new = self.torques[self.checked:]
+        if new:
+            bad = ~np.isfinite(np.array(new)).all(axis=1)
+            if bad.any():
+                raise _torque_error(self.robot, self.t0, self.checked + int(np.argmax(bad)))
+            self.checked = len(self.torques)
+        if self.failure:
+            raise self.failure[0]
+
+    def steps_run(self) -> int:
+        return len(self.torques)
+
+
+class _CompiledLaw:
+    """The compiled law of one rollout (``sim.compiled_law.CompiledLaw``), its failures raised as the Python law's."""
+
+    def __init__(self, law, robot: "Rig", t0: float) -> None:
+        from .compiled_law import FAILED_STEP_OUT_OF_RANGE, FAILED_TORQUE_NOT_FINITE, callback
+
+        self.law, self.robot, self.t0 = law, robot, t0
+        self.callback, self.codes = callback(), (FAILED_STEP_OUT_OF_RANGE, FAILED_TORQUE_NOT_FINITE)
+
+    def arm(self) -> None:
+        self.law.arm()
+
+    def disarm(self) -> None:
+        self.law.disarm()
+
+    def raise_failure(self) -> None:
+        code, k = self.law.failure()
+        if code == self.codes[0]:
+            raise _step_error(k, self.law.steps)
+        if code == self.codes[1]:
+            raise _torque_error(self.robot, self.t0, k)
+
+    def steps_run(self) -> int:
+        return self.law.steps_run()
+
+
+def rollout_with_law(robot: "Rig", law, ctrl: np.ndarray, t0: float) -> tuple[np.ndarray, float]:
     """Step ``robot`` from path time ``t0`` through ``len(ctrl)`` steps in ``mujoco.rollout``, closed by ``law``.
 
     ``ctrl`` (K, nu) is written into the controls before each step; then MuJoCo calls
-    ``law(model_address, data_address)`` inside the step as its control callback
-    (``mjcb_control``: after the position and velocity stages, before the actuation, so the
-    law reads the state at t_k and writes ``robot.data.ctrl``), with no Python loop around the
-    physics. A C callback cannot raise: the law returns at once for another simulation's data
-    and once ``failure`` holds an exception, and appends its own exceptions (a Ctrl-C
-    included) there; the first one is raised at the end of the chunk
-    (``robot.rollout_chunk_steps``). The rollout records the sensors (K, nsensordata); the
-    recorded steps are checked for NaN, runaway speeds and resets (``UnstableSimulationError``).
-    The live state ends at the last step's. Returns the sensors and the rollout's wall time.
+    ``law.callback(model_address, data_address)`` (a C function pointer) inside the step as its
+    control callback (``mjcb_control``: after the position and velocity stages, before the
+    actuation, so the law reads the state at t_k and writes ``robot.data.ctrl``), with no Python
+    loop around the physics. ``law.arm()`` and ``law.disarm()`` run around the rollout under the
+    lock that keeps one closed-loop rollout per process. A C callback cannot raise: the law
+    returns at once for another simulation's data and once it has failed, and keeps its failure
+    (an exception of a Python law, a Ctrl-C included), which ``law.raise_failure()`` raises at the
+    end of the chunk (``robot.rollout_chunk_steps``). The rollout records the sensors (K,
+    nsensordata); the recorded steps are checked for NaN, runaway speeds and resets
+    (``UnstableSimulationError``), and the law must have run every step (``SimError``). The live
+    state ends at the last step's. Returns the sensors and the rollout's wall time.
     """
     m, d = robot.model, robot.data
     if len(ctrl) == 0:
@@ -55,47 +171,58 @@ def rollout_with_law(robot: "Rig", law, failure: list, ctrl: np.ndarray, t0: flo
     mujoco.mj_getState(m, d, state0, spec)
 
     def after_chunk(_: int) -> None:
-        if failure:
-            raise failure[0]
+        law.raise_failure()
 
-    c_callback = _LAW_CALLBACK(law)
     with _LAW_LOCK:
         previous = mujoco.get_mjcb_control()
-        mujoco.set_mjcb_control(c_callback)
+        law.arm()
+        mujoco.set_mjcb_control(law.callback)
         try:
             wall0 = time.perf_counter()
             state, sens = rollout_chunked(m, d, state0, ctrl, robot.rollout_chunk_steps, after_chunk)
             wall = time.perf_counter() - wall0
         finally:
             mujoco.set_mjcb_control(previous)
+            law.disarm()
     mujoco.mj_setState(m, d, state[-1], spec)
     mujoco.mj_forward(m, d)
     a = robot.sensor_adr
     check_log(robot, t0 + robot.dt * np.arange(len(ctrl)), sens[:, a["q"]], sens[:, a["qd"]])
+    if law.steps_run() != len(ctrl):  # a law that skipped steps would leave a log without its torques
+        raise SimError(f"the computed-torque law ran {law.steps_run()} of the rollout's {len(ctrl)} steps; "
+                       "expected one call per step on the robot's own MjData")
     return sens, wall
 
 
 def simulate_ct_ideal(
-    robot: "Rig", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray
+    robot: "Rig", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray, *, law: str | None = None
 ) -> StepLog:
     """Computed torque on the ideal plant: the loop closes through the true state.
 
     ``tau = RNEA(q, qdot, qddot_d + Kp (q_d - q) + Kd (qdot_d - qdot))`` each step, as MuJoCo's
-    control callback inside ``mujoco.rollout``; contacts are read from the ink sensor.
+    control callback inside ``mujoco.rollout``; contacts are read from the ink sensor. ``law``:
+    which law runs (:func:`resolve_law`).
     """
     m, d = robot.model, robot.data
     K = len(q_d)
-    kp, kd = np.full(N_JOINTS, robot.ct_omega**2), np.full(N_JOINTS, 2.0 * robot.ct_omega)
     model_p, data_p = robot.kin.model, robot.kin.data
+    if resolve_law(robot, law) == "compiled":
+        from .compiled_law import IDEAL, CompiledLaw, rnea_params
+
+        taus = np.empty((K, N_JOINTS))
+        c_law = CompiledLaw(IDEAL, d, rnea_params(model_p), (robot.ct_omega**2, 2.0 * robot.ct_omega),
+                            (q_d, qd_d, qdd_d), tau=taus)
+        sens, wall = rollout_with_law(robot, _CompiledLaw(c_law, robot, t0), np.zeros((K, m.nu)), t0)
+        return log_from_sensors(robot, t0, sens, taus, wall)
+    kp, kd = np.full(N_JOINTS, robot.ct_omega**2), np.full(N_JOINTS, 2.0 * robot.ct_omega)
     q, v, ctrl_j = d.qpos[:N_JOINTS], d.qvel[:N_JOINTS], d.ctrl[:N_JOINTS]
     e, a_ref = np.empty(N_JOINTS), np.empty(N_JOINTS)
     rnea, add, sub, mul, copyto = pin.rnea, np.add, np.subtract, np.multiply, np.copyto
     taus: list[np.ndarray] = []
     rows = zip(q_d, qd_d, qdd_d)
-
     address, failure = d._address, []
 
-    def law(m_ptr: int, d_ptr: int) -> None:  # MuJoCo's control callback (see _rollout_with_law)
+    def py_law(m_ptr: int, d_ptr: int) -> None:  # MuJoCo's control callback (see rollout_with_law)
         if d_ptr != address or failure:
             return
         try:
@@ -105,15 +232,17 @@ def simulate_ct_ideal(
             tau = rnea(model_p, data_p, q, v, a_ref)  # a new array each call: kept as the log
             copyto(ctrl_j, tau)
             taus.append(tau)
+        except StopIteration:
+            failure.append(_step_error(len(taus), K))
         except BaseException as exc:
             failure.append(exc)
 
-    sens, wall = rollout_with_law(robot, law, failure, np.zeros((K, m.nu)), t0)
+    sens, wall = rollout_with_law(robot, _PythonLaw(py_law, failure, taus, robot, t0), np.zeros((K, m.nu)), t0)
     return log_from_sensors(robot, t0, sens, np.array(taus).reshape(K, N_JOINTS), wall)
 
 
 def simulate_ct_measured(
-    robot: "Rig", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray
+    robot: "Rig", t0: float, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray, *, law: str | None = None
 ) -> StepLog:
     """Computed torque on a non-ideal plant: the loop closes through the encoders.
 
@@ -125,7 +254,8 @@ def simulate_ct_measured(
     with feedback against the reference at the measurement's time (lag: the filter's), and the
     feed-forward (qddot, believed joint friction and armature, pen contact) read ahead by the
     delay the controller believes in (r = k + lead), so it lands on time through the plant's
-    actuator delay. Contacts are read from the ink sensor, as in the rollout.
+    actuator delay. Contacts are read from the ink sensor, as in the rollout. ``law``: which law
+    runs (:func:`resolve_law`).
     """
     m, d = robot.model, robot.data
     K = len(q_d)
@@ -166,9 +296,19 @@ def simulate_ct_measured(
     A[14:21, 14:21] = g * eye
     A[7:14] = -kp * A[0:7] - kd * A[14:21]
     A[21:28, 14:21] = eye
-    buf = np.zeros((2, 5 * N_JOINTS))
     c0 = d.qpos[:N_JOINTS] / quantum if quantise else d.qpos[:N_JOINTS].copy()
-    buf[0, 21:28] = np.rint(c0) if quantise else c0
+    c0 = np.rint(c0) if quantise else c0
+    ctrl = np.zeros((K, m.nu))
+    ctrl[:, robot.actuator_ids] = tau_ff
+    if resolve_law(robot, law) == "compiled":  # the same law, the filter's rows of A written out
+        from .compiled_law import MEASURED, CompiledLaw, rnea_params
+
+        c_law = CompiledLaw(MEASURED, d, rnea_params(model_p), (kp, kd), (noise, a_ref0, noise),
+                            state=np.r_[c0, np.zeros(N_JOINTS)], encoder=(quantum if quantise else 0.0, 1.0 - alpha, g, s))
+        sens, wall = rollout_with_law(robot, _CompiledLaw(c_law, robot, t0), ctrl, t0)
+        return log_from_sensors(robot, t0, sens, sens[:, robot.sensor_adr["jtau"]].copy(), wall)
+    buf = np.zeros((2, 5 * N_JOINTS))
+    buf[0, 21:28] = c0
     # per step parity: (c, z, A z, acc, q_m, v_f')
     views = [(buf[p, 28:35], buf[p, 14:35], buf[1 - p, 0:28], buf[1 - p, 7:14], buf[1 - p, 0:7],
               buf[1 - p, 14:21]) for p in (0, 1)]
@@ -177,6 +317,7 @@ def simulate_ct_measured(
     add, div, rint = np.add, np.divide, np.rint
     quanta = np.full(N_JOINTS, quantum)  # an array: numpy divides by it faster than by a Python float
     rows = zip(noise, a_ref0, itertools.cycle(views))
+    taus: list[np.ndarray] = []
 
     # The law runs as MuJoCo's control callback inside each step of mujoco.rollout (after the
     # position and velocity stages, before the actuation: the state it reads is the one at t_k),
@@ -184,7 +325,7 @@ def simulate_ct_measured(
     # ctrl first, the law adds the RNEA to it.
     address, failure = d._address, []
 
-    def law(m_ptr: int, d_ptr: int) -> None:  # MuJoCo's control callback (see _rollout_with_law)
+    def py_law(m_ptr: int, d_ptr: int) -> None:  # MuJoCo's control callback (see rollout_with_law)
         if d_ptr != address or failure:
             return
         try:
@@ -194,12 +335,14 @@ def simulate_ct_measured(
                 rint(div(c, quanta, c), c)
             dot(z, out)
             add(acc, a_ref0_k, acc)
-            add(ctrl_j, rnea(model_p, data_p, q_m, v_f, acc), ctrl_j)
+            tau = rnea(model_p, data_p, q_m, v_f, acc)  # a new array each call: kept for the checks
+            add(ctrl_j, tau, ctrl_j)
+            taus.append(tau)
+        except StopIteration:
+            failure.append(_step_error(K, K))
         except BaseException as exc:
             failure.append(exc)
 
-    ctrl = np.zeros((K, m.nu))
-    ctrl[:, robot.actuator_ids] = tau_ff
-    sens, wall = rollout_with_law(robot, law, failure, ctrl, t0)
+    sens, wall = rollout_with_law(robot, _PythonLaw(py_law, failure, taus, robot, t0), ctrl, t0)
     # the torque the joints received (delayed, clamped at the limits)
     return log_from_sensors(robot, t0, sens, sens[:, robot.sensor_adr["jtau"]].copy(), wall)
