@@ -43,3 +43,82 @@ def _no_dmp_warnings_by_default():
     with warnings.catch_warnings():
         warnings.simplefilter("error", DMPWarning)
         yield
+
+
+@pytest.fixture(scope="session")
+def figure_eight_run(tmp_path_factory):
+    """One main job, ``python -m experiments.figure_eight --out DIR --quiet``, run in this process and shared.
+
+    Seed 0 on the realistic plant with its recording: the set it wrote (``out``, ``metrics``), the
+    progress bars its command line made (``bars``: each bar's ``steps``), each figure it saved as
+    it was saved (``figures``: path, figure, what ``_figcheck.problems`` found in it, drawn just
+    before saving) and the study's results (``results``: what ``experiments.figure_eight.run``
+    returned). The tests that only read a run share this one; ``figure_eight_replay`` reuses its
+    results for tests about what the command line does after the study.
+    """
+    import json
+    from types import SimpleNamespace
+
+    from _figcheck import problems
+    from experiments import figure_eight
+    from experiments.common import ProgressBar
+    from experiments.figure_eight import cli, plots
+
+    bars, figures, results = [], [], []
+
+    class CountingBar(ProgressBar):
+        def __init__(self, *a, **k):
+            super().__init__(*a, **k)
+            self.steps = []
+            bars.append(self)
+
+        def __call__(self, step):
+            self.steps.append(step)
+            super().__call__(step)
+
+    save, study = plots.save_figure, cli.run
+
+    def keep_figure(fig, path, *a, **k):
+        fig.canvas.draw()
+        figures.append((str(path), fig, problems(fig)))
+        save(fig, path, *a, **k)
+
+    def keep_results(*a, **k):
+        results.append(study(*a, **k))
+        return results[-1]
+
+    out = tmp_path_factory.mktemp("figure_eight") / "set"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(cli, "ProgressBar", CountingBar)
+        mp.setattr(plots, "save_figure", keep_figure)
+        mp.setattr(cli, "run", keep_results)
+        assert figure_eight.main(["--out", str(out), "--quiet"]) == 0
+    (res,) = results
+    return SimpleNamespace(out=out, metrics=json.loads((out / "metrics.json").read_text()), bars=bars,
+                           figures=figures, results=res)
+
+
+@pytest.fixture
+def figure_eight_replay(monkeypatch, figure_eight_run):
+    """The figure eight's command line, in this process, replays ``figure_eight_run`` instead of computing.
+
+    Its study returns the shared run's results under the config the command line built (seed,
+    plant, recording), and its figures are the shared run's two PNG files, written by
+    ``runio.write_bytes`` where the command line writes them. For tests whose point is what
+    happens after the work (writing, a failure while writing, a rerun over a killed run's
+    debris); the study's numbers and the figures themselves are checked on ``figure_eight_run``
+    (tests/test_figure_eight.py, tests/test_figures.py).
+    """
+    import dataclasses
+
+    import runio
+    from experiments.figure_eight import cli, report
+
+    pngs = {n: (figure_eight_run.out / n).read_bytes() for n in ("fig4_demonstrations.png", "fig5_reproductions.png")}
+
+    def figures(res, metrics, out):
+        for name, data in pngs.items():
+            runio.write_bytes(out / name, data)
+
+    monkeypatch.setattr(cli, "run", lambda cfg, **kw: dataclasses.replace(figure_eight_run.results, cfg=cfg))
+    monkeypatch.setattr(report, "figures", figures)

@@ -56,13 +56,34 @@ def in_process(capsys, *args) -> tuple[int, str]:
 
 @pytest.fixture(scope="module")
 def previous(tmp_path_factory):
-    """A complete set from one run (with its Rerun recording), and how long that run took (s)."""
+    """A complete set from one run (with its Rerun recording), how long that run took (s), and a second run's refusal.
+
+    While the run holds its folder's lock, a second run on the same folder (``--seed 1
+    --overwrite``, in this process) is tried: its exit code and stderr, and the first run's pid,
+    are kept for :func:`test_a_second_run_on_the_same_folder_is_refused_while_the_first_runs`.
+    """
+    import contextlib
+    import io
+
+    from experiments import figure_eight
+
     out = tmp_path_factory.mktemp("prev") / "set"
     t0 = time.perf_counter()
-    p = subprocess.run([*WITH_RECORDING, "--out", str(out)], cwd=ROOT, env=ENV, capture_output=True, text=True,
-                       timeout=RUN_TIMEOUT_S)
-    assert p.returncode == 0, p.stderr
-    return out, time.perf_counter() - t0
+    first = subprocess.Popen([*WITH_RECORDING, "--out", str(out)], cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.time() + 120
+        while not (out / ".runio.lock").exists():
+            assert time.time() < deadline and first.poll() is None, first.communicate()
+            time.sleep(0.05)
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err):  # while the first holds the lock
+            code = figure_eight.main([*CMD[3:], "--out", str(out), "--seed", "1", "--overwrite"])
+    finally:
+        _, stderr = first.communicate(timeout=RUN_TIMEOUT_S)
+    duration_s = time.perf_counter() - t0
+    assert first.returncode == 0, stderr
+    return out, duration_s, (code, err.getvalue(), first.pid)
 
 
 def snapshot(folder: Path) -> dict[str, bytes]:
@@ -70,42 +91,34 @@ def snapshot(folder: Path) -> dict[str, bytes]:
 
 
 def test_a_run_writes_one_complete_traceable_set_with_one_mode(previous):
-    out, _ = previous
+    out, *_ = previous
     manifest = assert_complete_set(out)
     assert json.loads((out / "metrics.json").read_text())["run_id"] == manifest["run_id"]
     assert manifest["command"][1:3] == ["-m", "experiments.figure_eight"]
     assert {p.stat().st_mode & 0o777 for p in out.iterdir()} == {FILE_MODE}
 
 
-def test_a_second_run_on_the_same_folder_is_refused_while_the_first_runs(tmp_path, capsys):
-    out = tmp_path / "o"
-    first = start("--out", out)
-    try:
-        deadline = time.time() + 120
-        while not (out / ".runio.lock").exists():
-            assert time.time() < deadline and first.poll() is None, first.communicate()
-            time.sleep(0.05)
-        code, err = in_process(capsys, "--out", out, "--seed", 1, "--overwrite")  # while the first holds the lock
-    finally:
-        stdout, stderr = first.communicate(timeout=RUN_TIMEOUT_S)
-    assert code == 2 and f"is in use by another run (pid {first.pid}" in err, err
+def test_a_second_run_on_the_same_folder_is_refused_while_the_first_runs(previous):
+    out, _, (code, err, pid) = previous  # the second run was tried while the first held the lock
+    assert code == 2 and f"is in use by another run (pid {pid}" in err, err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
-    assert first.returncode == 0, stderr
-    m = assert_complete_set(out)
+    m = assert_complete_set(out)  # the first run ended well (exit 0: the fixture checks it)
     assert json.loads((out / "metrics.json").read_text())["config"]["seed"] == 0  # only the first run's set
     assert json.loads((out / "metrics.json").read_text())["run_id"] == m["run_id"]
 
 
 @pytest.mark.slow
-def test_sigkill_at_random_moments_leaves_nothing_or_the_previous_set_and_a_rerun_works(previous, tmp_path):
+def test_sigkill_at_random_moments_leaves_nothing_or_the_previous_set_and_a_rerun_works(previous, tmp_path,
+                                                                                        figure_eight_replay):
     """Seeded kill times spread over a whole run (start-up, work, writing, commit), then a plain rerun.
 
     Seed 0 kills a run replacing the previous set (--overwrite), seed 1 a run into an empty folder.
-    The reruns run in this process (the recovery from a kill's debris is the run folder's, not the
-    interpreter's); the one over the kept set also shows that --overwrite replaces a set as a
-    whole: the older set's recording goes.
+    The reruns run in this process and reuse the shared run's study results (``figure_eight_replay``):
+    the recovery from a kill's debris is the run folder's, not the interpreter's or the study's.
+    The one over the kept set also shows that --overwrite replaces a set as a whole: the older
+    set's recording goes.
     """
-    prev, duration_s = previous  # a run with its recording: at least as long as the runs killed here
+    prev, duration_s, _ = previous  # a run with its recording: at least as long as the runs killed here
     work = tmp_path / "kept"
     shutil.copytree(prev, work)
     assert (work / "figure_eight.rrd").is_file()
@@ -167,7 +180,7 @@ def _wait_until_the_project_imports(proc: subprocess.Popen, timeout_s: float = 1
 
 @pytest.mark.parametrize("when", ["start-up", "work"])
 def test_ctrl_c_says_interrupted_exits_130_and_keeps_the_previous_set(previous, tmp_path, when):
-    prev, duration_s = previous
+    prev, duration_s, _ = previous
     work = tmp_path / "kept"
     shutil.copytree(prev, work)
     before = snapshot(work)
@@ -244,7 +257,7 @@ def test_an_immutable_folder_is_refused_in_one_line(tmp_path, capsys, monkeypatc
 
 def test_a_full_disk_is_one_line_and_keeps_the_previous_set(previous, tmp_path):
     """RLIMIT_FSIZE makes every write past 100 kB fail (EFBIG), as a full disk fails with ENOSPC."""
-    prev, _ = previous
+    prev, *_ = previous
     work = tmp_path / "kept"
     shutil.copytree(prev, work)
     before = snapshot(work)

@@ -16,35 +16,14 @@ BASELINE_IDEAL = json.loads((Path(__file__).parent / "baselines" / "figure_eight
 WORSE_FACTOR = 1.2
 
 
-#: (total, steps reported) of every progress bar the main job's command line made
-BARS = []
-
-
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    from experiments.common import ProgressBar
-    from experiments.figure_eight import cli
-
-    class CountingBar(ProgressBar):
-        def __init__(self, *a, **k):
-            super().__init__(*a, **k)
-            self.steps = []
-            BARS.append(self)
-
-        def __call__(self, step):
-            self.steps.append(step)
-            super().__call__(step)
-
-    out = tmp_path_factory.mktemp("figure_eight")
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(cli, "ProgressBar", CountingBar)
-        code = figure_eight.main(["--out", str(out), "--quiet"])
-    assert code == 0
-    return out, json.loads((out / "metrics.json").read_text())
+def run(figure_eight_run):
+    """The shared main job (``figure_eight_run``: seed 0, realistic plant, with its recording): its folder and metrics."""
+    return figure_eight_run.out, figure_eight_run.metrics
 
 
-def test_the_progress_bar_counts_every_step_once(run):
-    (bar,) = BARS
+def test_the_progress_bar_counts_every_step_once(figure_eight_run):
+    (bar,) = figure_eight_run.bars
     assert len(bar.steps) == bar.total == figure_eight.RUN_STEPS + 1, bar.steps
     assert bar.done == bar.total  # closed: the last step ended too
 
@@ -154,7 +133,7 @@ def test_failed_phase_is_named(tmp_path, monkeypatch, capsys):
     assert dmpplus.select_n_kernels is not broken
 
 
-def test_a_failed_overwrite_keeps_the_older_set_whole(tmp_path, monkeypatch):
+def test_a_failed_overwrite_keeps_the_older_set_whole(tmp_path, monkeypatch, figure_eight_replay):
     with runio.RunFolder(tmp_path) as older:
         for name in figure_eight.OUTPUTS:
             runio.write_text(older.path(name), "from an older run")
@@ -170,7 +149,7 @@ def test_a_failed_overwrite_keeps_the_older_set_whole(tmp_path, monkeypatch):
     assert (tmp_path / "run.json").read_text() == manifest
 
 
-def test_failure_while_writing_is_one_line_naming_where_and_why(tmp_path, monkeypatch, capsys):
+def test_failure_while_writing_is_one_line_naming_where_and_why(tmp_path, monkeypatch, capsys, figure_eight_replay):
     monkeypatch.setattr(figure_eight.report, "write_npz", lambda *a, **k: (_ for _ in ()).throw(OSError(28, "No space left on device", "x/paths.npz")))
     assert figure_eight.main(["--out", str(tmp_path / "y"), "--quiet", "--no-recording"]) == 1
     err = capsys.readouterr().err.strip().splitlines()[-1]
