@@ -45,6 +45,56 @@ def _no_dmp_warnings_by_default():
         yield
 
 
+def keep_figures(mp: pytest.MonkeyPatch, module) -> list:
+    """Keep every figure ``module.save_figure`` saves while ``mp`` is active: the list they are appended to.
+
+    ``module`` is the one whose ``save_figure`` an experiment calls; each figure is drawn just
+    before it is saved and kept as (path, figure, what ``_figcheck.problems`` found in it).
+    """
+    from _figcheck import problems
+
+    figures, save = [], module.save_figure
+
+    def keep_figure(fig, path, *a, **k):
+        fig.canvas.draw()
+        figures.append((str(path), fig, problems(fig)))
+        save(fig, path, *a, **k)
+
+    mp.setattr(module, "save_figure", keep_figure)
+    return figures
+
+
+def _shared_run(tmp_path_factory, name: str, main_module: str, figure_module: str, argv: list[str]):
+    import importlib
+    from types import SimpleNamespace
+
+    out = tmp_path_factory.mktemp(name) / "out"
+    with pytest.MonkeyPatch.context() as mp:
+        figures = keep_figures(mp, importlib.import_module(figure_module))
+        assert importlib.import_module(main_module).main(["--out", str(out), *argv]) == 0
+    return SimpleNamespace(out=out, figures=figures)
+
+
+@pytest.fixture(scope="session")
+def coupling_run(tmp_path_factory):
+    """``python -m experiments.coupling --out DIR --quiet`` in this process, with its recording: the folder and figures."""
+    return _shared_run(tmp_path_factory, "coupling", "experiments.coupling", "experiments.coupling", ["--quiet"])
+
+
+@pytest.fixture(scope="session")
+def update_study_run(tmp_path_factory):
+    """``python -m experiments.update_study --out DIR --quick --no-progress`` in this process: the folder and figures."""
+    return _shared_run(tmp_path_factory, "update_study", "experiments.update_study", "experiments.update_study.report",
+                       ["--quick", "--no-progress"])
+
+
+@pytest.fixture(scope="session")
+def rhythmic_run(tmp_path_factory):
+    """``python -m experiments.rhythmic --out DIR --quiet --periods 4 2 --no-recording`` in this process: folder, figures."""
+    return _shared_run(tmp_path_factory, "rhythmic", "experiments.rhythmic", "experiments.rhythmic.report",
+                       ["--quiet", "--periods", "4", "2", "--no-recording"])
+
+
 @pytest.fixture(scope="session")
 def figure_eight_run(tmp_path_factory):
     """One main job, ``python -m experiments.figure_eight --out DIR --quiet``, run in this process and shared.
@@ -59,12 +109,11 @@ def figure_eight_run(tmp_path_factory):
     import json
     from types import SimpleNamespace
 
-    from _figcheck import problems
     from experiments import figure_eight
     from experiments.common import ProgressBar
     from experiments.figure_eight import cli, plots
 
-    bars, figures, results = [], [], []
+    bars, results = [], []
 
     class CountingBar(ProgressBar):
         def __init__(self, *a, **k):
@@ -76,12 +125,7 @@ def figure_eight_run(tmp_path_factory):
             self.steps.append(step)
             super().__call__(step)
 
-    save, study = plots.save_figure, cli.run
-
-    def keep_figure(fig, path, *a, **k):
-        fig.canvas.draw()
-        figures.append((str(path), fig, problems(fig)))
-        save(fig, path, *a, **k)
+    study = cli.run
 
     def keep_results(*a, **k):
         results.append(study(*a, **k))
@@ -90,8 +134,8 @@ def figure_eight_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("figure_eight") / "set"
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(cli, "ProgressBar", CountingBar)
-        mp.setattr(plots, "save_figure", keep_figure)
         mp.setattr(cli, "run", keep_results)
+        figures = keep_figures(mp, plots)
         assert figure_eight.main(["--out", str(out), "--quiet"]) == 0
     (res,) = results
     return SimpleNamespace(out=out, metrics=json.loads((out / "metrics.json").read_text()), bars=bars,

@@ -58,10 +58,19 @@ def circle(tmp_path_factory) -> Path:
     return path
 
 
+#: A GL backend mujoco does not know: a drawing renders nothing, so with it a drawing must lose nothing.
+BOGUS_GL = {**ENV, "MUJOCO_GL": "bogus"}
+
+
 @pytest.fixture(scope="module")
 def drawn_run(circle, tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+    """``python -m sim.draw circle.npy --out DIR`` under ``MUJOCO_GL=bogus``: its folder and its process.
+
+    Nothing a drawing does renders (only ``--png`` does), so every test of this drawing also shows
+    that an unknown GL backend breaks none of it.
+    """
     out = tmp_path_factory.mktemp("drawn") / "set"
-    p = sim("sim.draw", circle, "--out", out)
+    p = sim("sim.draw", circle, "--out", out, env=BOGUS_GL)
     assert p.returncode == 0, p.stderr
     return out, p
 
@@ -183,23 +192,23 @@ def test_a_full_disk_leaves_no_drawing_npz_without_its_json(circle, tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-def test_an_immutable_out_is_one_line(circle, tmp_path):
+def test_an_immutable_out_is_one_line(circle, tmp_path, capsys, monkeypatch):
     out = tmp_path / "imm"
     out.mkdir()
     if subprocess.run(["chattr", "+i", str(out)], capture_output=True).returncode != 0:
         pytest.skip("chattr +i is not available here")
     try:
-        p = sim("sim.draw", circle, "--out", out)
+        p = refused(capsys, monkeypatch, "sim.draw", circle, "--out", out)
     finally:
         subprocess.run(["chattr", "-i", str(out)], check=True)
     assert one_line_error(p) == f"error: --out {out} is not writable: Operation not permitted"
 
 
-def test_a_bogus_gl_backend_breaks_nothing_that_does_not_render(circle, tmp_path):
-    env = {**ENV, "MUJOCO_GL": "bogus"}
-    p = sim("sim.draw", circle, "--out", tmp_path / "a", env=env)
+def test_a_bogus_gl_backend_breaks_nothing_that_does_not_render(circle, drawn_run, tmp_path):
+    out, p = drawn_run  # drawn under MUJOCO_GL=bogus
     assert p.returncode == 0, p.stderr
-    p = sim("sim.draw", circle, "--out", tmp_path / "b", "--png", env=env)
+    assert_complete_set(out)
+    p = sim("sim.draw", circle, "--out", tmp_path / "b", "--png", env=BOGUS_GL)
     assert p.returncode == 0, p.stderr
     assert "skipped the PNG snapshot: MUJOCO_GL='bogus' is not a backend mujoco knows" in p.stderr
     assert not (tmp_path / "b" / "scene.png").exists() and (tmp_path / "b" / "drawing.json").exists()
@@ -235,12 +244,12 @@ def test_ctrl_c_in_a_long_drawing_acts_within_seconds_without_a_traceback(tmp_pa
     assert latency < 5.0
 
 
-def test_sim_bench_checks_its_folder_before_the_benchmark(tmp_path):
+def test_sim_bench_checks_its_folder_before_the_benchmark(tmp_path, capsys, monkeypatch):
     (tmp_path / "keep.txt").write_text("x")
     t0 = time.perf_counter()
     err = one_line_error(sim("sim.bench", "--out", tmp_path, "--repeat", "1"))
     assert "is not empty" in err and time.perf_counter() - t0 < 10
-    assert one_line_error(sim("sim.bench", "--repeat", "0")) == "error: --repeat must be >= 1; got 0"
+    assert one_line_error(refused(capsys, monkeypatch, "sim.bench", "--repeat", "0")) == "error: --repeat must be >= 1; got 0"
 
 
 def test_a_read_only_out_is_one_line_before_any_work(circle, tmp_path):

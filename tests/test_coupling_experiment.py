@@ -8,10 +8,9 @@ from experiments import coupling
 
 
 @pytest.fixture(scope="module")
-def run_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("coupling") / "out"
-    assert coupling.main(["--out", str(out), "--quiet"]) == 0
-    return out
+def run_dir(coupling_run):
+    """The folder of the shared ``python -m experiments.coupling --out DIR --quiet`` run (tests/conftest.py)."""
+    return coupling_run.out
 
 
 @pytest.fixture(scope="module")

@@ -44,12 +44,13 @@ def test_scaling_figure(monkeypatch, tmp_path):
     _assert_clean(figs)
 
 
-def test_coupling_figure(monkeypatch, tmp_path):
-    from experiments import coupling
+def _found(run):
+    """(path, what the checks found) of each figure a shared run (tests/conftest.py) saved."""
+    return [(path, found) for path, _, found in run.figures]
 
-    figs = _catch(monkeypatch, coupling)
-    assert coupling.main(["--out", str(tmp_path / "c"), "--no-recording", "--quiet"]) == 0
-    _assert_clean(figs)
+
+def test_coupling_figure(coupling_run):
+    _assert_clean(_found(coupling_run))
 
 
 def test_blackbox_figure(monkeypatch, tmp_path):
@@ -60,20 +61,15 @@ def test_blackbox_figure(monkeypatch, tmp_path):
     _assert_clean(figs)
 
 
-def test_update_study_figure(monkeypatch, tmp_path):
-    from experiments import update_study
-    from experiments.update_study import report
-
-    figs = _catch(monkeypatch, report)
-    assert update_study.main(["--out", str(tmp_path / "u"), "--quick", "--no-progress"]) == 0
-    _assert_clean(figs)
+def test_update_study_figure(update_study_run):
+    _assert_clean(_found(update_study_run))
 
 
 def test_figure_eight_figures(figure_eight_run):
     """The main job's two figures, as the shared run (``figure_eight_run``) saved them, checked as they were saved."""
     from experiments.figure_eight.measures import DEMO_NOISE_CUTOFF_HZ
 
-    figs = [(path, found) for path, _, found in figure_eight_run.figures]
+    figs = _found(figure_eight_run)
     kept = [fig for _, fig, _ in figure_eight_run.figures]
     assert len(figs) == 2
     _assert_clean(figs)
@@ -91,19 +87,12 @@ def test_figure_eight_figures(figure_eight_run):
     assert len(others) == 2 and all(np.min(ln.get_xdata()) < 1.0 for ln in others)
 
 
-def test_rhythmic_figure_says_what_the_bar_colours_mean(monkeypatch, tmp_path):
+def test_rhythmic_figure_says_what_the_bar_colours_mean(rhythmic_run):
     """The per-period bars are blue before the correction and orange after; the legend showed only blue."""
     from matplotlib.colors import to_rgba
 
-    from experiments import rhythmic
-    from experiments.rhythmic import report
-
-    figs, kept = _catch(monkeypatch, report), []
-    real = report.save_figure
-    monkeypatch.setattr(report, "save_figure", lambda fig, path, *a, **k: (kept.append(fig), real(fig, path, *a, **k)))
-    assert rhythmic.main(["--out", str(tmp_path / "r"), "--quiet", "--periods", "2", "1", "--no-recording"]) == 0
-    _assert_clean(figs)
-    (fig,) = kept
+    _assert_clean(_found(rhythmic_run))
+    (fig,) = [fig for _, fig, _ in rhythmic_run.figures]
     bars = [ax for ax in fig.axes if ax.patches]
     (ax,) = bars
     bar_colours = {to_rgba(p.get_facecolor())[:3] for p in ax.patches}

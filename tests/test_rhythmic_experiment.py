@@ -3,32 +3,18 @@
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from dmpplus import RhythmicDMPPlus, load
 
-ROOT = Path(__file__).resolve().parents[1]
-
 
 @pytest.fixture(scope="module")
-def run_dir(tmp_path_factory):
+def run_dir(rhythmic_run):
+    """The folder of the shared ``python -m experiments.rhythmic --periods 4 2 --no-recording`` run (tests/conftest.py)."""
     pytest.importorskip("mujoco")
-    out = tmp_path_factory.mktemp("rhythmic")
-    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    env.setdefault("MUJOCO_GL", "egl")
-    proc = subprocess.run(
-        [sys.executable, "-m", "experiments.rhythmic", "--out", str(out), "--overwrite", "--quiet",
-         "--periods", "4", "2", "--no-recording"],
-        cwd=ROOT, env=env, capture_output=True, text=True, timeout=300,
-    )
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    return out
+    return rhythmic_run.out
 
 
 def test_repeated_drawing_is_constant_and_in_contact(run_dir):

@@ -10,9 +10,9 @@ METHODS = ("update", "update_lsq", "update_paper", "batch_dmpplus", "batch_dmp")
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
-    out = tmp_path_factory.mktemp("update_study")
-    assert update_study.main(["--out", str(out), "--quick", "--no-progress"]) == 0
+def study(update_study_run):
+    """The shared ``python -m experiments.update_study --out DIR --quick --no-progress`` run (tests/conftest.py)."""
+    out = update_study_run.out
     return out, json.loads((out / "update.json").read_text())
 
 
