@@ -114,7 +114,7 @@ def test_missing_peers_are_skipped(tmp_path, monkeypatch):
     assert adapters and not any(a.available for a in adapters)
     assert all(peers.PIP_HINT in a.skip_reason for a in adapters)
     monkeypatch.setattr(bench.study, "QUICK", {**bench.QUICK, "kernels": [10]})
-    report = bench.run(tmp_path / "out", quick=True, scale=False, progress=False)
+    report = bench.run(tmp_path / "out", repeats=1, quick=True, scale=False, progress=False)  # which rows, not their times
     assert set(report["skipped"]) == {a.name for a in adapters}
     assert {r["method"] for r in report["results"]} == {"dmpplus_lwr", "dmpplus_global", "dmp"}
     assert report["speed_ratios"] == [] and report["scale"] == []

@@ -247,7 +247,7 @@ def test_ctrl_c_in_a_long_drawing_acts_within_seconds_without_a_traceback(tmp_pa
 def test_sim_bench_checks_its_folder_before_the_benchmark(tmp_path, capsys, monkeypatch):
     (tmp_path / "keep.txt").write_text("x")
     t0 = time.perf_counter()
-    err = one_line_error(sim("sim.bench", "--out", tmp_path, "--repeat", "1"))
+    err = one_line_error(refused(capsys, monkeypatch, "sim.bench", "--out", tmp_path, "--repeat", "1"))  # no robot built
     assert "is not empty" in err and time.perf_counter() - t0 < 10
     assert one_line_error(refused(capsys, monkeypatch, "sim.bench", "--repeat", "0")) == "error: --repeat must be >= 1; got 0"
 
