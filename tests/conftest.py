@@ -45,11 +45,12 @@ def _no_dmp_warnings_by_default():
         yield
 
 
-def keep_figures(mp: pytest.MonkeyPatch, module) -> list:
+def keep_figures(mp: pytest.MonkeyPatch, module, *, objects: bool = True) -> list:
     """Keep every figure ``module.save_figure`` saves while ``mp`` is active: the list they are appended to.
 
     ``module`` is the one whose ``save_figure`` an experiment calls; each figure is drawn just
-    before it is saved and kept as (path, figure, what ``_figcheck.problems`` found in it).
+    before it is saved and kept as (path, figure, what ``_figcheck.problems`` found in it); with
+    ``objects=False`` the figure itself is not kept (None), only what the checks found.
     """
     from _figcheck import problems
 
@@ -57,20 +58,20 @@ def keep_figures(mp: pytest.MonkeyPatch, module) -> list:
 
     def keep_figure(fig, path, *a, **k):
         fig.canvas.draw()
-        figures.append((str(path), fig, problems(fig)))
+        figures.append((str(path), fig if objects else None, problems(fig)))
         save(fig, path, *a, **k)
 
     mp.setattr(module, "save_figure", keep_figure)
     return figures
 
 
-def _shared_run(tmp_path_factory, name: str, main_module: str, figure_module: str, argv: list[str]):
+def _shared_run(tmp_path_factory, name: str, main_module: str, figure_module: str, argv: list[str], objects: bool = True):
     import importlib
     from types import SimpleNamespace
 
     out = tmp_path_factory.mktemp(name) / "out"
     with pytest.MonkeyPatch.context() as mp:
-        figures = keep_figures(mp, importlib.import_module(figure_module))
+        figures = keep_figures(mp, importlib.import_module(figure_module), objects=objects)
         assert importlib.import_module(main_module).main(["--out", str(out), *argv]) == 0
     return SimpleNamespace(out=out, figures=figures)
 
@@ -78,14 +79,15 @@ def _shared_run(tmp_path_factory, name: str, main_module: str, figure_module: st
 @pytest.fixture(scope="session")
 def coupling_run(tmp_path_factory):
     """``python -m experiments.coupling --out DIR --quiet`` in this process, with its recording: the folder and figures."""
-    return _shared_run(tmp_path_factory, "coupling", "experiments.coupling", "experiments.coupling", ["--quiet"])
+    return _shared_run(tmp_path_factory, "coupling", "experiments.coupling", "experiments.coupling", ["--quiet"],
+                       objects=False)
 
 
 @pytest.fixture(scope="session")
 def update_study_run(tmp_path_factory):
     """``python -m experiments.update_study --out DIR --quick --no-progress`` in this process: the folder and figures."""
     return _shared_run(tmp_path_factory, "update_study", "experiments.update_study", "experiments.update_study.report",
-                       ["--quick", "--no-progress"])
+                       ["--quick", "--no-progress"], objects=False)
 
 
 @pytest.fixture(scope="session")
