@@ -84,6 +84,12 @@ def coupling_run(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def scaling_run(tmp_path_factory):
+    """``python -m experiments.scaling --out DIR`` in this process: the folder and what the figure checks found."""
+    return _shared_run(tmp_path_factory, "scaling", "experiments.scaling", "experiments.scaling", [], objects=False)
+
+
+@pytest.fixture(scope="session")
 def update_study_run(tmp_path_factory):
     """``python -m experiments.update_study --out DIR --quick --no-progress`` in this process: the folder and figures."""
     return _shared_run(tmp_path_factory, "update_study", "experiments.update_study", "experiments.update_study.report",

@@ -107,10 +107,11 @@ def test_teach_refuses_rates_and_durations_it_cannot_teach_before_any_work(tmp_p
     assert not (tmp_path / "o").exists()
 
 
-def test_scaling_writes_the_readme_set_and_overwrite_replaces_it(tmp_path, capsys):
+def test_scaling_writes_the_readme_set_and_overwrite_replaces_it(scaling_run, tmp_path, capsys):
+    import shutil
+
     out = tmp_path / "o"
-    p = in_process(capsys, "experiments.scaling", "--out", out)
-    assert p.returncode == 0, p.stderr
+    shutil.copytree(scaling_run.out, out)  # the set of the shared `--out DIR` run (exit 0: the fixture checks it)
     first = assert_complete_set(out)
     assert set(first["files"]) == {"scaling.png", "metrics.json"}  # README: "writes scaling.png and metrics.json"
     metrics = json.loads((out / "metrics.json").read_text())

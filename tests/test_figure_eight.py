@@ -157,9 +157,9 @@ def test_failure_while_writing_is_one_line_naming_where_and_why(tmp_path, monkey
     assert not (tmp_path / "y").exists()  # the run made the folder and leaves nothing
 
 
-def test_ideal_plant_is_still_as_good_as_before(tmp_path):
-    assert figure_eight.main(["--out", str(tmp_path), "--plant", "ideal", "--quiet", "--no-recording"]) == 0
-    m = json.loads((tmp_path / "metrics.json").read_text())
+def test_ideal_plant_is_still_as_good_as_before():
+    # what `--plant ideal --no-recording` measures and writes in metrics.json, without drawing its figures
+    m = figure_eight.metrics_dict(figure_eight.run(figure_eight.Config(plant="ideal", record=False)), 0.0)
     assert m["plant"]["name"] == "ideal" and m["plant"]["sim_gravcomp"] is True
     for method, base in BASELINE_IDEAL["drawn_mse_m2"].items():
         got = m["methods"][method]["drawn_mse_m2"]

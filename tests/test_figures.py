@@ -36,17 +36,13 @@ def _assert_clean(figs):
         assert not overlaps, f"{path}: legend over data or curves outside their axes in {overlaps}"
 
 
-def test_scaling_figure(monkeypatch, tmp_path):
-    from experiments import scaling
-
-    figs = _catch(monkeypatch, scaling)
-    assert scaling.main(["--out", str(tmp_path / "s")]) == 0
-    _assert_clean(figs)
-
-
 def _found(run):
     """(path, what the checks found) of each figure a shared run (tests/conftest.py) saved."""
     return [(path, found) for path, _, found in run.figures]
+
+
+def test_scaling_figure(scaling_run):
+    _assert_clean(_found(scaling_run))
 
 
 def test_coupling_figure(coupling_run):
