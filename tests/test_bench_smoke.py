@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import runio
+from _heap import frozen_heap
 
 from experiments import bench, peers
 
@@ -14,7 +15,8 @@ from experiments import bench, peers
 @pytest.fixture(scope="module")
 def quick_report(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench") / "out"
-    report = bench.run(out, repeats=2, quick=True, progress=False)
+    with frozen_heap():  # the bench's gc.collect() calls walk its own objects, as in its own process
+        report = bench.run(out, repeats=2, quick=True, progress=False)
     return out, report
 
 
@@ -114,7 +116,8 @@ def test_missing_peers_are_skipped(tmp_path, monkeypatch):
     assert adapters and not any(a.available for a in adapters)
     assert all(peers.PIP_HINT in a.skip_reason for a in adapters)
     monkeypatch.setattr(bench.study, "QUICK", {**bench.QUICK, "kernels": [10]})
-    report = bench.run(tmp_path / "out", repeats=1, quick=True, scale=False, progress=False)  # which rows, not their times
+    with frozen_heap():
+        report = bench.run(tmp_path / "out", repeats=1, quick=True, scale=False, progress=False)  # which rows, not times
     assert set(report["skipped"]) == {a.name for a in adapters}
     assert {r["method"] for r in report["results"]} == {"dmpplus_lwr", "dmpplus_global", "dmp"}
     assert report["speed_ratios"] == [] and report["scale"] == []

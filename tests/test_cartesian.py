@@ -168,9 +168,11 @@ def test_bad_goal_and_unfitted_use_are_refused():
 
 def test_bench_section_beats_movement_primitives_at_equal_n():
     """experiments.bench's Cartesian section: same data, same N; orientation error below mp's CartesianDMP."""
+    from _heap import frozen_heap
     from experiments import bench
 
-    sec = bench.run_cartesian(bench.CARTESIAN_QUICK, 1)
+    with frozen_heap():
+        sec = bench.run_cartesian(bench.CARTESIAN_QUICK, 1)
     rows = {r["method"]: r for r in sec["rows"]}
     assert {"dmpplus_cartesian_lwr", "dmpplus_cartesian_global", "dmpplus_cartesian_ude_lwr",
             "dmpplus_cartesian_ude_global"} <= set(rows)

@@ -158,9 +158,11 @@ def test_forcing_targets_match_dynamics_module():
 
 
 def test_bench_rhythmic_section_measures_the_tenfold_claim():
+    from _heap import frozen_heap
     from experiments import bench
 
-    sec = bench.run_rhythmic(bench.RHYTHMIC_QUICK, repeats=1)
+    with frozen_heap():
+        sec = bench.run_rhythmic(bench.RHYTHMIC_QUICK, repeats=1)
     rows = {(r["signal"], r["method"]): r for r in sec["rows"] if r["n_kernels"] == N}
     for sig in ("eight_xy", "bump_h20"):
         plus = rows[(sig, "rhythmic_dmpplus_lwr")]["mse_steady_period"]
