@@ -30,6 +30,12 @@ class DistanceSpring:
         return out
 
 
+#: A step well inside the spring's explicit-Euler stability limit (2 / OMEGA = 2 ms): no substeps. The
+#: distances held do not depend on it below that (measured: the 1-D mean within 3e-7 and 1.1e-6 of 0.5,
+#: relative, the 3-D medians within 1.6e-4, alike at 0.1 and 0.25 ms).
+SMALL_DT = 2.5e-4
+
+
 def _run(stepper, dt, duration, coupling):
     n = int(round(duration / dt))
     return np.array([stepper.step(dt, coupling) for _ in range(n)])
@@ -41,7 +47,7 @@ def test_coupling_1d_to_1d_pos(kind):
     y = np.column_stack([np.cos(2.5 * np.pi * t), 0.5 + np.cos(1.5 * np.pi * t)])
     m = kind(30).fit(t, y)
     spring = DistanceSpring([1], [0], [-0.5])  # y[1] - y[0] = 0.5: dimension 0 follows
-    path = _run(m.stepper(), 1e-4, 2.0, spring)
+    path = _run(m.stepper(), SMALL_DT, 2.0, spring)
     assert np.all(np.isfinite(path))
     assert np.mean(path[:, 1] - path[:, 0]) == pytest.approx(0.5, rel=1e-3)
 
@@ -53,7 +59,7 @@ def test_coupling_3d_to_3d_pos():
     m = DMPPlus(10).fit(t, y)
     wanted = np.array([0.1, 0.5, 1.0])
     spring = DistanceSpring([0, 1, 2], [3, 4, 5], wanted)
-    path = _run(m.stepper(), 1e-4, 1.0, spring)
+    path = _run(m.stepper(), SMALL_DT, 1.0, spring)
     got = np.median(path[:, 3:] - path[:, :3], axis=0)
     np.testing.assert_allclose(got, wanted, rtol=0.1)
 
