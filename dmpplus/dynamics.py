@@ -17,12 +17,24 @@ sample. Arrays of samples are ``(P, D)``.
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import lfilter
 
 from .phase import phase  # noqa: F401 (re-exported: the phase of eq. (2) used with these equations)
 from .stability import STEP_SAFETY, euler_step_limit, max_step  # noqa: F401 (re-exported)
 
-__all__ = ["STEP_SAFETY", "euler_step", "euler_step_limit", "forcing_targets", "integrate", "max_step", "phase"]
+__all__ = ["STEP_SAFETY", "euler_step", "euler_step_limit", "forcing_targets", "integrate", "lfilter", "max_step",
+           "phase"]
+
+
+def lfilter(b, a, x, axis: int = -1, zi=None):
+    """:func:`scipy.signal.lfilter`, imported on first use.
+
+    Importing :mod:`scipy.signal` takes about 1.3 s (it loads ``scipy.stats``); importing it here
+    only when a filter runs keeps ``import dmpplus`` (and every process that imports it, a Dask
+    worker or a command line) about ten times faster.
+    """
+    from scipy.signal import lfilter as scipy_lfilter
+
+    return scipy_lfilter(b, a, x, axis=axis, zi=zi)
 
 
 def forcing_targets(

@@ -14,8 +14,8 @@ import math
 from collections import OrderedDict
 
 import numpy as np
-from scipy.signal import lfilter
 
+from .dynamics import lfilter
 from .regression import SINGULAR_RTOL, Basis, sample_chunks, solve_lwr_with_bias
 
 def _euler_filter(step: float, alpha_z: float, beta_z: float) -> tuple[float, float]:

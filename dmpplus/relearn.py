@@ -13,8 +13,8 @@ from __future__ import annotations
 import functools
 
 import numpy as np
-from scipy.signal import lfilter
 
+from .dynamics import lfilter
 from .forcing import dmpplus_basis
 from .kernels import truncation_radius
 from .regression import global_least_squares, lwr_moments, solve_lwr_with_bias

@@ -27,7 +27,6 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 from scipy.interpolate import CubicSpline
-from scipy.signal import butter, lfilter, sosfiltfilt
 
 from .control import JOINT_FRICTION_SPEED_RAD_S
 from .steplog import check_step_state
@@ -113,6 +112,8 @@ def hand_trajectory(
     intended: CubicSpline, t: np.ndarray, dt: float, hand: HandModel, rng: np.random.Generator
 ) -> np.ndarray:
     """Hand positions (K, 2) at times ``t`` (K,), evenly spaced by ``dt``: lagged intended path + tremor + drift."""
+    from scipy.signal import butter, lfilter, sosfiltfilt  # here: its import costs ~1.3 s, paid only when teaching
+
     x = intended(np.clip(t, 0.0, intended.x[-1]))
     if hand.lag_s > 0:
         a = np.exp(-dt / hand.lag_s)  # exact discretisation of y' = (x - y) / lag

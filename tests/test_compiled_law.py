@@ -194,7 +194,8 @@ from sim import DrawingRobot, torque_loop
 from sim.paths import circle
 r = DrawingRobot(plant="ideal")
 r.draw(circle(0.05, 2.0, 25.0), 25.0)
-out = {"numba_after_servo": sys.modules.get("numba") is not None}
+out = {"numba_after_servo": sys.modules.get("numba") is not None,
+       "scipy_signal_after_servo": "scipy.signal" in sys.modules}  # its import (~1.3 s) waits for teaching
 r = DrawingRobot(control="computed_torque", plant="ideal")
 t = np.arange(300) * r.dt
 q_d = r.q_centre + 0.05 * np.sin(2.0 * np.pi * np.outer(t, np.linspace(0.5, 1.1, 7)))
@@ -213,7 +214,7 @@ print(json.dumps(out))
                               capture_output=True, text=True, timeout=300)
         assert proc.returncode == 0, proc.stderr
         out = json.loads(proc.stdout.strip().splitlines()[-1])
-        assert not out["numba_after_servo"]
+        assert not out["numba_after_servo"] and not out["scipy_signal_after_servo"]
         assert out["law"] == ("python" if block else "compiled")
         tau = np.array(out["tau"])
         if block:

@@ -104,3 +104,15 @@ def test_ci_installs_the_test_extra_the_readme_quick_start_names():
     assert 'pip install --quiet -e ".[test]"' in ci
     assert 'python3 -m pip install -e ".[test]" && python3 -m pytest -q' in readme
     assert 'python3 -m pip install -e ".[experiments]" && python3 -m experiments.figure_eight' in readme
+
+
+def test_importing_dmpplus_leaves_scipy_signal_for_the_first_filter():
+    """``scipy.signal`` takes about 1.3 s to import: ``import dmpplus`` leaves it until a reproduction filters."""
+    code = ("import sys, numpy as np, dmpplus\n"
+            "before = 'scipy.signal' in sys.modules\n"
+            "t = np.linspace(0.0, 1.0, 50)\n"
+            "dmpplus.DMPPlus(5).fit(t, dmpplus.minimum_jerk(t)[:, None]).rollout()\n"
+            "print(before, 'scipy.signal' in sys.modules)")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["False", "True"]
