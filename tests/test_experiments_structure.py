@@ -90,3 +90,30 @@ def test_the_pipelines_run_without_a_terminal_and_report_each_step():
     res = blackbox.run(cfg, progress=steps.append)
     assert len(steps) == blackbox.searches(cfg)
     assert np.isfinite(res["runtime_s"]) and "bar" not in res
+
+
+def _stream_defaults(path: Path) -> list[str]:
+    """Parameters of ``path``'s functions that default to ``sys.stdout`` or ``sys.stderr`` (bound at import)."""
+    bad = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            for default in node.args.defaults + [d for d in node.args.kw_defaults if d is not None]:
+                if (isinstance(default, ast.Attribute) and default.attr in ("stdout", "stderr")
+                        and isinstance(default.value, ast.Name) and default.value.id == "sys"):
+                    bad.append(f"{path}:{node.lineno} {node.name}")
+    return bad
+
+
+def test_no_function_keeps_the_stream_of_the_moment_it_was_imported():
+    """A ``file=sys.stdout`` default is the stream at import: printing after a caller swapped it (a test's
+    capture, a redirected run) writes to a closed file. Defaults are None, read at the call."""
+    packages = [ROOT.parent / name for name in ("experiments", "sim", "runio", "dmpplus")]
+    assert _stream_defaults(Path(__file__)) == []
+    found = [b for pkg in packages for p in sorted(pkg.rglob("*.py")) for b in _stream_defaults(p)]
+    assert found == [], found
+
+
+def test_the_stream_default_check_finds_one(tmp_path: Path) -> None:
+    p = tmp_path / "probe.py"
+    p.write_text("import sys\ndef show(x, *, err=sys.stderr, file=sys.stdout):\n    print(x, file=file)\n")
+    assert len(_stream_defaults(p)) == 2  # one per parameter: the keyword-only one too

@@ -139,7 +139,9 @@ def render_markdown(report: dict) -> str:
     return "\n".join(lines)
 
 
-def print_table(report: dict, file=sys.stdout) -> None:
+def print_table(report: dict, file=None) -> None:
+    """The benchmark's table as text on ``file`` (default: the current ``sys.stdout``)."""
+    file = sys.stdout if file is None else file
     res = report["results"]
     names = [m for m, d in report["methods"].items() if d["available"]]
     w = max([len(n) for n in names] + [6])

@@ -105,7 +105,9 @@ def render_markdown(report: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def print_summary(report: dict[str, Any], stream=sys.stdout) -> None:
+def print_summary(report: dict[str, Any], stream=None) -> None:
+    """Table II of ``report`` as text on ``stream`` (default: the current ``sys.stdout``)."""
+    stream = sys.stdout if stream is None else stream
     print(f"\nTable II (N = {report['n_kernels']}, MSE in mm^2, mean over samples)", file=stream)
     print(f"{'char':>4} {'n':>3} {'DMP+':>11} {'DMP':>11} {'ratio':>7} {'min/sample':>10} {'paper ratio':>11}",
           file=stream)
