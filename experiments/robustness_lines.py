@@ -29,7 +29,7 @@ MAX_LINE_BYTES = 1 << 20
 #: a file of episode lines larger than this is refused before it is read (~3 kB x 64k episodes)
 MAX_FILE_BYTES = 256 << 20
 #: the per-method metrics a finished episode must carry (what the summary reads)
-METRICS = ("drawn_mse_m2", "drawn_rms_mm", "shape_rms_mm", "contact_fraction")
+METRICS = ("drawn_mse_m2", "cartesian_mse_m2", "drawn_rms_mm", "shape_rms_mm", "contact_fraction")
 #: integers this large are not the counts and seeds of an episode (and floats above 2**53 are inexact)
 MAX_INT = 2**53
 
@@ -142,8 +142,9 @@ def check_episode(rec, seed: int, plant: str, control: str, episodes: int) -> di
         metrics = _object(methods, m, "methods.")
         for key in METRICS:
             _number(metrics, key, f"methods.{m}.", lo=0, hi=1 if key == "contact_fraction" else None)
-        if metrics["drawn_mse_m2"] <= 0:
-            raise _Untrusted(f"methods.{m}.drawn_mse_m2 is {metrics['drawn_mse_m2']!r}; expected a positive number")
+        for key in ("drawn_mse_m2", "cartesian_mse_m2"):  # the claims' ratios divide by them
+            if metrics[key] <= 0:
+                raise _Untrusted(f"methods.{m}.{key} is {metrics[key]!r}; expected a positive number")
     if rec.get("claims") != claims_of(methods):
         raise _Untrusted("claims do not follow from the methods' drawn MSE (an edited line?)")
     return rec

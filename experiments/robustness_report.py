@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .claims import CLAIMS, claim_words
+from .claims import CLAIMS, claim_words, claims_of
 from .colors import method_colors
 from .common import ExperimentError, save_figure
 from .figure_eight import LABELS, LOBES, METHODS
@@ -32,10 +32,11 @@ def _quantiles(x) -> dict:
     return {f"q{int(round(100 * q)):02d}": float(np.quantile(x, q)) for q in QUANTILES} if x.size else {}
 
 
-def _fractions(recs: list[dict]) -> dict:
+def _fractions(recs: list[dict], measure: str = "drawn_mse_m2") -> dict:
     out = {}
     for name, *_ in CLAIMS:
-        holds = [r["claims"][name]["holds"] for r in recs]
+        holds = ([r["claims"][name]["holds"] for r in recs] if measure == "drawn_mse_m2"
+                 else [claims_of(r["methods"], measure)[name]["holds"] for r in recs])
         out[name] = {"holds": int(sum(holds)), "of": len(holds), "fraction": float(np.mean(holds)) if holds else None}
     return out
 
@@ -52,6 +53,7 @@ def summarise(episodes: list[dict]) -> dict:
         }
         methods[m]["contact_below_99pct"] = int(sum(r["methods"][m]["contact_fraction"] < 0.99 for r in ok))
     ratios = {name: _quantiles([r["claims"][name]["ratio"] for r in ok]) for name, *_ in CLAIMS}
+    commanded = [claims_of(r["methods"], "cartesian_mse_m2") for r in ok]
     conditions = {
         "lobe": {lobe: _fractions([r for r in ok if r["drawn"]["lobe"] == lobe]) for lobe in LOBES},
         "scale": {
@@ -79,6 +81,8 @@ def summarise(episodes: list[dict]) -> dict:
         "failure_kinds": errors,
         "claims": _fractions(ok),
         "claim_ratio_quantiles": ratios,
+        "claims_commanded": _fractions(ok, "cartesian_mse_m2"),
+        "claim_ratio_quantiles_commanded": {name: _quantiles([c[name]["ratio"] for c in commanded]) for name, *_ in CLAIMS},
         "claims_by_condition": conditions,
         "claim_does_not_hold": not_holding,
         "methods": methods,
@@ -87,6 +91,8 @@ def summarise(episodes: list[dict]) -> dict:
         "episode_cpu_s": _quantiles([r["timing"]["cpu_s"] for r in episodes if "cpu_s" in r["timing"]]),
         "claims_about": "fraction of finished episodes where the drawn-MSE ratio is within the bound: "
         + "; ".join(f"{name}: {claim_words(name)}" for name, *_ in CLAIMS),
+        "claims_commanded_about": "the same ratios of the commanded path's MSE (each model's reproduction against "
+        "the adapted demonstration): the learning alone, without the robot's own error",
     }
 
 
@@ -107,13 +113,18 @@ def summary_markdown(summary: dict) -> str:
     header = ["claim", "holds", "fraction", "median ratio" if tails else f"median ratio (n = {n})"]
     if tails:
         header.append(f"95 % ratio (n = {n})")
-    rows = []
-    for name, c in summary["claims"].items():
-        q = summary["claim_ratio_quantiles"][name]
-        row = [claim_words(name), f"{c['holds']} / {c['of']}", f"{c['fraction']:.1%}" if c["fraction"] is not None else "-",
-               f"{q['q50']:.3g}" if q else "-"]
-        rows.append(row + ([f"{q['q95']:.3g}" if q else "-"] if tails else []))
-    text += markdown_table(header, rows)
+    for measure, claims, quantiles in (("drawn_mse_m2", "claims", "claim_ratio_quantiles"),
+                                       ("cartesian_mse_m2", "claims_commanded", "claim_ratio_quantiles_commanded")):
+        rows = []
+        for name, c in summary[claims].items():
+            q = summary[quantiles][name]
+            row = [claim_words(name, measure), f"{c['holds']} / {c['of']}",
+                   f"{c['fraction']:.1%}" if c["fraction"] is not None else "-", f"{q['q50']:.3g}" if q else "-"]
+            rows.append(row + ([f"{q['q95']:.3g}" if q else "-"] if tails else []))
+        if measure == "cartesian_mse_m2":
+            text += ("\nThe same claims on the commanded path (each model's reproduction against the adapted "
+                     "demonstration): the learning alone, without the robot's own error.\n\n")
+        text += markdown_table(header, rows)
     header = (["method", f"ink RMS 5 % (n = {n}) [mm]", "median", "95 %"] if tails
               else ["method", f"ink RMS median (n = {n}) [mm]"]) + ["max", "min contact"]
     rows = []

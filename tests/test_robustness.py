@@ -91,14 +91,22 @@ def test_failed_episode_is_recorded_and_counted(monkeypatch):
     rec = rb.run_episode(0, 5, plant="ideal")
     assert rec["status"] == "failed" and "IKError: unreachable" in rec["error"]
     assert rec["drawn"]["lobe"] in rb.LOBES and rec["index"] == 5
-    ok = {**rec, "status": "ok", "error": None, "methods": {m: {"drawn_mse_m2": v, "drawn_rms_mm": 1.0, "shape_rms_mm": 1.0,
-          "contact_fraction": 1.0} for m, v in zip(rb.METHODS, (1.0, 1.0, 1.5))}, "timing": {"wall_s": 1.0, "drawing_realtime_factor": [60.0]}}
+    ok = {**rec, "status": "ok", "error": None, "methods": {m: {"drawn_mse_m2": v, "cartesian_mse_m2": c, "drawn_rms_mm": 1.0,
+          "shape_rms_mm": 1.0, "contact_fraction": 1.0} for m, v, c in zip(rb.METHODS, (1.0, 1.0, 1.5), (1.0, 2.0, 10.0))},
+          "timing": {"wall_s": 1.0, "drawing_realtime_factor": [60.0]}}
     ok["claims"] = rb.claims_of(ok["methods"])
     s = rb.summarise([rec, ok])
     assert s["failed"] == 1 and s["finished"] == 1 and s["failure_kinds"] == {"ExperimentError": 1}
     assert s["claims"]["update_within_15pct_of_batch_dmpplus"] == {"holds": 1, "of": 1, "fraction": 1.0}
     assert s["claims"]["dmpplus_batch_at_most_half_of_dmp"]["holds"] == 0  # 1 / 1.5 > 0.5
     assert s["claim_does_not_hold"]["dmpplus_batch_at_most_half_of_dmp"][0]["index"] == 5
+    # the same claims on the commanded path, apart: the batch fit's command is 0.2 x DMP's (holds)
+    assert s["claims_commanded"]["dmpplus_batch_at_most_half_of_dmp"]["holds"] == 1
+    assert s["claims_commanded"]["update_within_15pct_of_batch_dmpplus"]["holds"] == 1
+    assert s["claim_ratio_quantiles_commanded"]["update_within_15pct_of_batch_dmpplus"]["q50"] == 0.5
+    text = rb.summary_markdown(s)
+    assert "| DMP+ batch <= 0.5 x DMP batch (drawn MSE) | 0 / 1 |" in text
+    assert "| DMP+ batch <= 0.5 x DMP batch (commanded MSE) | 1 / 1 |" in text
 
 
 def test_episode_parameters_depend_only_on_seed_and_index():
@@ -345,6 +353,8 @@ def _corrupt(rec: dict, case: str) -> bytes:
         r["claims"][name]["holds"] = not r["claims"][name]["holds"]
     if case == "edited drawn":
         r["drawn"]["lobe_scale"] = 1.0
+    if case == "zero commanded MSE":  # a claim's ratio on the commanded path divides by it
+        r["methods"][rb.METHODS[0]]["cartesian_mse_m2"] = 0.0
     return json.dumps(r).encode()
 
 
@@ -355,6 +365,7 @@ CASES = {
     "no status": "status is None", "NaN metric": "holds NaN, which is not a JSON number",
     "1e999 metric": "number 1e999 is not finite", "deep nesting": "is nested too deeply",
     "not UTF-8": "is not UTF-8 text", "edited claims": "claims do not follow", "edited drawn": "drawn parameters are not",
+    "zero commanded MSE": "cartesian_mse_m2 is 0.0; expected a positive number",
 }
 
 
@@ -462,8 +473,8 @@ def _finished_episodes(n: int) -> list[dict]:
     rng = np.random.default_rng(n)
     recs = []
     for i in range(n):
-        methods = {m: {"drawn_mse_m2": float(v * 1e-6), "drawn_rms_mm": float(np.sqrt(v)), "shape_rms_mm": 1.0,
-                       "contact_fraction": 1.0}
+        methods = {m: {"drawn_mse_m2": float(v * 1e-6), "cartesian_mse_m2": float(0.5 * v * 1e-6),
+                       "drawn_rms_mm": float(np.sqrt(v)), "shape_rms_mm": 1.0, "contact_fraction": 1.0}
                    for m, v in zip(rb.METHODS, rng.uniform([0.2, 0.2, 2.0], [0.3, 0.3, 3.0]))}
         recs.append({"status": "ok", "index": i, "methods": methods, "claims": rb.claims_of(methods),
                      "drawn": {"lobe": rb.LOBES[i % 2], "lobe_scale": 0.7, "duration_s": 10.0, "hand_lag_s": 0.1,
