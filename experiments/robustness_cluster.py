@@ -7,7 +7,8 @@ Two things of the machine must not reach the study's output on a loaded machine:
 - every worker process is stopped and joined before the study returns. Dask's own
   ``LocalCluster.close()`` gives a worker 4 s (0.8 x its 5 s) to stop, then kills it, and a killed
   process leaves its semaphores to the resource tracker ("There appear to be N leaked semaphore
-  objects to clean up at shutdown"); :func:`close_cluster` gives them ``WORKER_STOP_S``.
+  objects to clean up at shutdown"); :func:`close_cluster` gives them ``WORKER_STOP_S``, and
+  quiets Dask's loggers while it closes (a heartbeat lost to the closing scheduler is expected).
 """
 
 from __future__ import annotations
@@ -79,6 +80,15 @@ def wait_idle(client, timeout_s: float = WAIT_IDLE_S) -> None:
         time.sleep(0.1)
 
 
+def _shutdown_logs_quiet(dask_worker=None) -> None:
+    """Dask's loggers in this process at CRITICAL: a shutdown's lost connections (a heartbeat in flight
+    as its scheduler closes, "Failed to communicate with scheduler during heartbeat") are expected
+    then, not errors to show. Run in each worker process (``client.run``) and in this one."""
+    for name in ["distributed", *logging.root.manager.loggerDict]:
+        if name == "distributed" or name.startswith("distributed."):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
 async def _stop_workers(nannies, timeout_s: float) -> None:
     await asyncio.gather(*(n.close(timeout=timeout_s, reason="robustness-study-closed") for n in nannies),
                          return_exceptions=True)
@@ -87,10 +97,20 @@ async def _stop_workers(nannies, timeout_s: float) -> None:
 def close_cluster(client, cluster, timeout_s: float = WORKER_STOP_S) -> None:
     """Stop every worker process of ``cluster`` and join it (each given ``timeout_s`` before it is
     killed), then close ``client`` and ``cluster``."""
+    levels = {name: logging.getLogger(name).level for name in ["distributed", *logging.root.manager.loggerDict]
+              if name == "distributed" or name.startswith("distributed.")}
     try:
+        with contextlib.suppress(Exception):
+            if client is not None:
+                client.run(_shutdown_logs_quiet)
+        _shutdown_logs_quiet()
         with contextlib.suppress(Exception):
             cluster.sync(_stop_workers, list(cluster.workers.values()), timeout_s)
     finally:
-        if client is not None:
-            client.close()
-        cluster.close()
+        try:
+            if client is not None:
+                client.close()
+            cluster.close()
+        finally:
+            for name, level in levels.items():  # this process's loggers as they were
+                logging.getLogger(name).setLevel(level)
