@@ -80,13 +80,17 @@ def wait_idle(client, timeout_s: float = WAIT_IDLE_S) -> None:
         time.sleep(0.1)
 
 
+def _dask_loggers() -> list[str]:
+    """The names of Dask's loggers in this process (``distributed`` and its children)."""
+    return [n for n in ["distributed", *logging.root.manager.loggerDict] if n == "distributed" or n.startswith("distributed.")]
+
+
 def _shutdown_logs_quiet(dask_worker=None) -> None:
     """Dask's loggers in this process at CRITICAL: a shutdown's lost connections (a heartbeat in flight
     as its scheduler closes, "Failed to communicate with scheduler during heartbeat") are expected
     then, not errors to show. Run in each worker process (``client.run``) and in this one."""
-    for name in ["distributed", *logging.root.manager.loggerDict]:
-        if name == "distributed" or name.startswith("distributed."):
-            logging.getLogger(name).setLevel(logging.CRITICAL)
+    for name in _dask_loggers():
+        logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
 async def _stop_workers(nannies, timeout_s: float) -> None:
@@ -97,8 +101,7 @@ async def _stop_workers(nannies, timeout_s: float) -> None:
 def close_cluster(client, cluster, timeout_s: float = WORKER_STOP_S) -> None:
     """Stop every worker process of ``cluster`` and join it (each given ``timeout_s`` before it is
     killed), then close ``client`` and ``cluster``."""
-    levels = {name: logging.getLogger(name).level for name in ["distributed", *logging.root.manager.loggerDict]
-              if name == "distributed" or name.startswith("distributed.")}
+    levels = {name: logging.getLogger(name).level for name in _dask_loggers()}
     try:
         with contextlib.suppress(Exception):
             if client is not None:
